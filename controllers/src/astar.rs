@@ -1,0 +1,1 @@
+//! Placeholder: planning work (maps, A*, velocity planner, built-in warehouse map).

@@ -1,0 +1,1 @@
+//! Placeholder: dynamics work (PID baseline, RESO-vs-PID experiment).

@@ -1,0 +1,15 @@
+//! # agv-controllers
+//!
+//! The high level of the hierarchy (paper Section III) and its baselines, on top of
+//! `agv-runtime`: occupancy maps, A*, MPC path smoothing (Algorithm 1), reference velocity
+//! planning (`equ:poly` to `equ:final_T`), MPC trajectory tracking (`equ:MPC_new`), the PID
+//! baselines, and the tick-driven hierarchy that joins them to the RESO low level.
+#![deny(missing_docs)]
+
+pub mod solvers;
+pub mod astar;
+pub mod dynamics;
+pub mod map;
+pub mod pid;
+pub mod velocity;
+pub mod warehouse;

@@ -1,0 +1,1 @@
+//! The generated solvers used by both MPC problems.

@@ -1,0 +1,39 @@
+//! Kinematic limits shared by the planners, the MPC problems and the controllers.
+
+/// Limits on the commanded linear and angular velocity (`equ:constraint_new`):
+/// `v_min <= v <= v_max`, `|w| <= w_max`, `|v| + k_vw |w| <= v_lim` with `k_vw = l_w c_v`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KinematicLimits {
+    /// Smallest linear velocity (m/s). The paper's AGV only drives forward: 0.
+    pub v_min: f64,
+    /// Largest linear velocity (m/s). Paper: 0.4.
+    pub v_max: f64,
+    /// Largest |angular velocity| (rad/s). Paper: 0.4.
+    pub w_max: f64,
+    /// Diamond coefficient `l_w c_v` (m). Anchors: 0.2 m * 4 = 0.8.
+    pub k_vw: f64,
+    /// Diamond bound `v_max` of `equ:constraint_new` (m/s). Anchors: 0.6.
+    pub v_lim: f64,
+}
+
+impl Default for KinematicLimits {
+    fn default() -> Self {
+        Self { v_min: 0.0, v_max: 0.4, w_max: 0.4, k_vw: 0.8, v_lim: 0.6 }
+    }
+}
+
+impl KinematicLimits {
+    /// True when `(v, w)` satisfies every limit up to `tol`.
+    pub fn contains(&self, v: f64, w: f64, tol: f64) -> bool {
+        v >= self.v_min - tol
+            && v <= self.v_max + tol
+            && w.abs() <= self.w_max + tol
+            && v.abs() + self.k_vw * w.abs() <= self.v_lim + tol
+    }
+
+    /// The linear rows `G u <= h` of the diamond for `u = (v, w)`: `v + k w <= v_lim`,
+    /// `v - k w <= v_lim`.
+    pub fn diamond_rows(&self) -> ([[f64; 2]; 2], [f64; 2]) {
+        ([[1.0, self.k_vw], [1.0, -self.k_vw]], [self.v_lim, self.v_lim])
+    }
+}

@@ -1,0 +1,1 @@
+//! The vehicle plant of `eq1`. Filled in by the dynamics work.

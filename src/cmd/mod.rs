@@ -1,0 +1,30 @@
+//! One module per subcommand.
+
+pub mod nmpc;
+pub mod qp;
+
+/// A failure of a subcommand, split by whose fault it is.
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// The input (file, argument, value) is wrong: exit code 2.
+    #[error("{0}")]
+    Input(String),
+    /// Something failed inside: exit code 1.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Internal(_) => 1,
+        }
+    }
+}
+
+/// `agv` with no arguments: the embedded default scenario.
+pub fn default_run() -> Result<(), CliError> {
+    Err(CliError::Internal("the default scenario is not built yet".into()))
+}

@@ -1,0 +1,38 @@
+//! `agv`: the command-line program. Exit codes: 0 done, 2 bad input, 1 internal failure.
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Hierarchical MPC + RESO controller for an autonomous ground vehicle.
+#[derive(Parser)]
+#[command(name = "agv", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Solve one tracking NMPC problem given as JSON.
+    Nmpc(cmd::nmpc::Args),
+    /// Solve one condensed QP given as JSON with the generated H = 20 solver.
+    Qp(cmd::qp::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Nmpc(a)) => cmd::nmpc::run(a),
+        Some(Command::Qp(a)) => cmd::qp::run(a),
+        None => cmd::default_run(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -1,6 +1,6 @@
 //! `agv`: the command-line program. Exit codes: 0 done, 2 bad input, 1 internal failure.
 
-mod cmd;
+use agv::cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -19,6 +19,8 @@ enum Command {
     Nmpc(cmd::nmpc::Args),
     /// Solve one condensed QP given as JSON with the generated H = 20 solver.
     Qp(cmd::qp::Args),
+    /// Compare the RESO dynamic controller with the PID baseline (paper Section V).
+    Dynamics(cmd::dynamics::Args),
 }
 
 fn main() -> ExitCode {
@@ -26,6 +28,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Nmpc(a)) => cmd::nmpc::run(a),
         Some(Command::Qp(a)) => cmd::qp::run(a),
+        Some(Command::Dynamics(a)) => cmd::dynamics::run(a),
         None => cmd::default_run(),
     };
     match result {

@@ -1,11 +1,155 @@
-//! Placeholder.
+//! `agv nmpc`: one tracking NMPC problem (the anchors' `tracking_nmpc_result.json` format)
+//! by Gauss-Newton SQP on the generated condensed FISTA solver.
+
+use super::json::{dt_key, f64_key, mat_key, read_object, vec_key, weight_key, Object};
 use super::CliError;
+use agv_controllers::solvers::UnicycleFista20;
+use agv_runtime::limits::KinematicLimits;
+use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings, NmpcStart};
+use agv_runtime::solver::{FistaQp, FistaSettings, InputSet, LtvQp, Weights};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
-/// Arguments.
-#[derive(clap::Args)]
-pub struct Args {}
+/// Solve one tracking NMPC problem (`equ:MPC_new`) given as JSON.
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Example:\n  agv nmpc --problem ../shared/anchors/reference/tracking_nmpc_result.json\n\n\
+Keys: z0 (3), r (H+1 rows of 3: r_0..r_H), u_ref (2), dt (number or H numbers), optional u_prev (2);\n\
+optional overrides Q (3 or 3x3), R (2 or 2x2), S (2 or 2x2), v_min, v_max, w_max, k_vw, v_lim.")]
+pub struct Args {
+    /// The problem file.
+    #[arg(long)]
+    pub problem: PathBuf,
+    /// One linearisation and one QP (real-time iteration) instead of SQP to convergence.
+    #[arg(long)]
+    pub rti: bool,
+}
 
-/// Run.
-pub fn run(_a: Args) -> Result<(), CliError> {
-    Err(CliError::Internal("not built yet".into()))
+/// A solved NMPC problem.
+pub struct NmpcResult {
+    /// Inputs `u_0..u_{H-1}`.
+    pub u: Vec<[f64; 2]>,
+    /// Predicted states `z_1..z_H` (nonlinear rollout).
+    pub z: Vec<[f64; 3]>,
+    /// What the NMPC reported.
+    pub info: NmpcInfo,
+    /// Wall time of the solve in microseconds.
+    pub solve_time_us: f64,
+}
+
+/// The tracking problem read from a file.
+pub struct Problem {
+    /// Initial pose.
+    pub z0: [f64; 3],
+    /// References `r_1..r_H`, flattened.
+    pub refs: Vec<f64>,
+    /// Input references, flattened (u_ref tiled).
+    pub u_ref: Vec<f64>,
+    /// Steps.
+    pub dt: Vec<f64>,
+    /// The input applied last.
+    pub u_prev: Option<[f64; 2]>,
+    /// Weights.
+    pub weights: Weights<3, 2>,
+    /// Limits.
+    pub limits: KinematicLimits,
+}
+
+/// The anchors' weights (../shared/anchors/common.py): `Q = diag(1, 1, 0.01)`,
+/// `R = diag(0.5, 0.023)`, `S = diag(0.1, 0.05)`.
+pub fn anchor_weights() -> Weights<3, 2> {
+    UnicycleFista20::default_weights()
+}
+
+/// Reads a problem file.
+///
+/// # Errors
+/// [`CliError::Input`] naming the key and what is wrong.
+pub fn read_problem(path: &Path) -> Result<Problem, CliError> {
+    let o = read_object(path)?;
+    parse_problem(&o)
+}
+
+fn parse_problem(o: &Object) -> Result<Problem, CliError> {
+    let z0 = vec_key(o, "z0", Some(3))?;
+    let r = mat_key(o, "r", None, Some(3))?;
+    if r.len() < 2 {
+        return Err(CliError::Input(format!("key `r`: expected H+1 >= 2 rows (r_0..r_H), found {}", r.len())));
+    }
+    let h = r.len() - 1;
+    let u_ref = vec_key(o, "u_ref", Some(2))?;
+    let dt = dt_key(o, "dt", h)?;
+    let u_prev = match o.get("u_prev") {
+        None | Some(serde_json::Value::Null) => None,
+        Some(v) => {
+            let u = super::json::vec_of("u_prev", v, Some(2))?;
+            Some([u[0], u[1]])
+        }
+    };
+    let base = anchor_weights();
+    let mut weights = Weights { q: weight_key(o, "Q", base.q)?, qf: base.qf, r: weight_key(o, "R", base.r)?, s: weight_key(o, "S", base.s)?, rate_from_previous: u_prev.is_some() };
+    weights.qf = weights.q;
+    weights.validate().map_err(|e| CliError::Input(format!("weights: {e}")))?;
+    let mut limits = KinematicLimits::default();
+    for (key, slot) in [("v_min", &mut limits.v_min), ("v_max", &mut limits.v_max), ("w_max", &mut limits.w_max), ("k_vw", &mut limits.k_vw), ("v_lim", &mut limits.v_lim)] {
+        if o.contains_key(key) {
+            *slot = f64_key(o, key)?;
+        }
+    }
+    Ok(Problem {
+        z0: [z0[0], z0[1], z0[2]],
+        refs: r[1..].iter().flatten().copied().collect(),
+        u_ref: (0..h).flat_map(|_| [u_ref[0], u_ref[1]]).collect(),
+        dt,
+        u_prev,
+        weights,
+        limits,
+    })
+}
+
+fn run_nmpc<S: LtvQp<3, 2>>(qp: S, p: &Problem, rti: bool) -> Result<NmpcResult, CliError> {
+    let settings = NmpcSettings { mode: if rti { agv_runtime::nmpc::NmpcMode::RealTimeIteration } else { agv_runtime::nmpc::NmpcMode::Sqp }, ..NmpcSettings::default() };
+    let mut nmpc = Nmpc::new(qp, settings).map_err(|e| CliError::Internal(e.to_string()))?;
+    let t0 = Instant::now();
+    let info = nmpc.solve(&p.z0, &p.refs, &p.u_ref, &p.dt, p.u_prev.as_ref().map(|u| &u[..]), NmpcStart::Reference);
+    let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
+    let u = nmpc.inputs().chunks_exact(2).map(|c| [c[0], c[1]]).collect();
+    let z = nmpc.states()[3..].chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    Ok(NmpcResult { u, z, info, solve_time_us })
+}
+
+/// Solves a problem: the generated H = 20 solver when H = 20, the run-time FISTA otherwise.
+///
+/// # Errors
+/// [`CliError::Input`] when the limits admit no input.
+pub fn solve(p: &Problem, rti: bool) -> Result<NmpcResult, CliError> {
+    let h = p.dt.len();
+    let set = InputSet::from_limits(h, &p.limits);
+    let settings = FistaSettings { eps_abs: 1e-10, max_iter: 20000, ..FistaSettings::default() };
+    let limits_err = |e| CliError::Input(format!("the limits admit no motion: {e}"));
+    if h == UnicycleFista20::HORIZON {
+        run_nmpc(UnicycleFista20::new(p.weights, &set, settings).map_err(limits_err)?, p, rti)
+    } else {
+        run_nmpc(FistaQp::<3, 2>::new(h, p.weights, &set, settings).map_err(limits_err)?, p, rti)
+    }
+}
+
+/// Runs `agv nmpc`.
+///
+/// # Errors
+/// As [`read_problem`] and [`solve`].
+pub fn run(a: Args) -> Result<(), CliError> {
+    let p = read_problem(&a.problem)?;
+    let r = solve(&p, a.rti)?;
+    let out = json!({
+        "U": r.u,
+        "Z": r.z,
+        "J": r.info.objective,
+        "sqp_iterations": r.info.sqp_iterations,
+        "qp_iterations": r.info.qp_iterations,
+        "solve_time_us": r.solve_time_us,
+        "status": r.info.status.as_str(),
+    });
+    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    Ok(())
 }

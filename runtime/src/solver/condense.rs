@@ -1,0 +1,546 @@
+//! Condensing: states eliminated, the QP left in the stacked inputs.
+//!
+//! Left-hand side (once per model update, [`Condenser::update_model`]): with
+//! `G_{i,k} = A_{i-1} ... A_{k+1} B_k` the sensitivity of `x_i` to `u_k`, the Hessian block
+//! `P_{j,k} = 2 B_j' W_j` where `W_{H-1} = Q_H G_{H,k}` and `W_{j-1} = Q_j G_{j,k} + A_j' W_j`
+//! (acados' backward recursion, `O(H^2 nx^2 nu)`), plus the input and increment weights.
+//! Right-hand side (every solve, [`Condenser::gradient`]): the free response
+//! `xbar_{i+1} = A_i xbar_i + c_i` from `x_0`, then `lambda_i = Q_i e_i + A_i' lambda_{i+1}` with
+//! `e_i = xbar_i - r_i` and `q_{i-1} = 2 (B_{i-1}' lambda_i - R ur_{i-1})`, `O(H nx^2)`.
+
+use super::error::{check_finite, check_len, SetupError};
+use super::problem::Weights;
+
+/// Builds the condensed `P` (column-major, `n x n`, `n = NU H`), `q` and `c0`.
+///
+/// # Allocation
+/// Only in [`Condenser::new`].
+#[derive(Clone, Debug)]
+pub struct Condenser<const NX: usize, const NU: usize> {
+    horizon: usize,
+    weights: Weights<NX, NU>,
+    /// Per-stage multipliers: `q_scale[i-1]` on the state cost of `x_i` (i = 1..H),
+    /// `r_scale[i]` on the input cost of `u_i`, `s_scale[i]` on the increment `u_{i+1} - u_i`.
+    q_scale: Vec<f64>,
+    r_scale: Vec<f64>,
+    s_scale: Vec<f64>,
+    /// `A_i`, `NX x NX`, H of them.
+    a: Vec<[[f64; NX]; NX]>,
+    /// `B_i`, `NX x NU`, H of them.
+    b: Vec<[[f64; NU]; NX]>,
+    /// `c_i`, H of them.
+    c: Vec<[f64; NX]>,
+    /// `G_{i,k}` for i = 1..H, k = 0..i-1 at index `(i-1) H + k`, `NX x NU` each.
+    gamma: Vec<[[f64; NU]; NX]>,
+    /// Condensed Hessian `P`, column-major `n x n`.
+    p: Vec<f64>,
+    /// Free response `xbar_0..xbar_H`.
+    xbar: Vec<[f64; NX]>,
+    /// Scratch for the backward recursion.
+    w: Vec<[[f64; NU]; NX]>,
+    model_set: bool,
+}
+
+impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
+    /// A condenser for `horizon` stages.
+    ///
+    /// # Errors
+    /// [`SetupError`] when the weights are invalid or `horizon == 0`.
+    ///
+    /// # Allocation
+    /// Allocates all storage (about `(NU H)^2 + NX NU H^2` floats).
+    pub fn new(horizon: usize, weights: Weights<NX, NU>) -> Result<Self, SetupError> {
+        if horizon == 0 || NX == 0 || NU == 0 {
+            return Err(SetupError::BadSetting { name: "horizon", value: horizon as f64, reason: "horizon, NX and NU must be >= 1" });
+        }
+        weights.validate()?;
+        let n = NU * horizon;
+        Ok(Self {
+            horizon,
+            weights,
+            q_scale: vec![1.0; horizon],
+            r_scale: vec![1.0; horizon],
+            s_scale: vec![1.0; horizon.saturating_sub(1).max(1)],
+            a: vec![[[0.0; NX]; NX]; horizon],
+            b: vec![[[0.0; NU]; NX]; horizon],
+            c: vec![[0.0; NX]; horizon],
+            gamma: vec![[[0.0; NU]; NX]; horizon * horizon],
+            p: vec![0.0; n * n],
+            xbar: vec![[0.0; NX]; horizon + 1],
+            w: vec![[[0.0; NU]; NX]; horizon],
+            model_set: false,
+        })
+    }
+
+    /// Horizon `H`.
+    pub fn horizon(&self) -> usize {
+        self.horizon
+    }
+
+    /// Number of decision variables `NU H`.
+    pub fn n(&self) -> usize {
+        NU * self.horizon
+    }
+
+    /// The weights.
+    pub fn weights(&self) -> &Weights<NX, NU> {
+        &self.weights
+    }
+
+    /// Replaces the weights; takes effect at the next [`Condenser::update_model`].
+    ///
+    /// # Errors
+    /// [`SetupError::BadWeight`] or [`SetupError::NonFinite`].
+    pub fn set_weights(&mut self, weights: Weights<NX, NU>) -> Result<(), SetupError> {
+        weights.validate()?;
+        self.weights = weights;
+        Ok(())
+    }
+
+    /// Per-stage multipliers of the weights (all 1 by default): `q` (H, states 1..H), `r` (H),
+    /// `s` (H-1, increments). Zeros pad a shorter problem into this horizon. Takes effect at the
+    /// next [`Condenser::update_model`].
+    ///
+    /// # Errors
+    /// [`SetupError`] for a wrong length, a non-finite or negative multiplier, or `r <= 0`.
+    pub fn set_stage_scales(&mut self, q: &[f64], r: &[f64], s: &[f64]) -> Result<(), SetupError> {
+        let h = self.horizon;
+        check_len("q_scale", q, h)?;
+        check_len("r_scale", r, h)?;
+        check_len("s_scale", s, h.saturating_sub(1))?;
+        for (what, v) in [("q_scale", q), ("r_scale", r), ("s_scale", s)] {
+            check_finite(what, v)?;
+            if let Some(i) = v.iter().position(|&x| x < 0.0 || (what == "r_scale" && x <= 0.0)) {
+                return Err(SetupError::BadSetting { name: what, value: v[i], reason: "must be >= 0 (r_scale > 0)" });
+            }
+        }
+        self.q_scale.copy_from_slice(q);
+        self.r_scale.copy_from_slice(r);
+        self.s_scale[..s.len()].copy_from_slice(s);
+        Ok(())
+    }
+
+    /// The per-stage multipliers `(q, r, s)`.
+    pub fn stage_scales(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.q_scale, &self.r_scale, &self.s_scale[..self.horizon - 1])
+    }
+
+    /// Loads the model and condenses the Hessian. `a`: H blocks `NX x NX` row-major, stage after
+    /// stage; `b`: H blocks `NX x NU`; `c`: H vectors.
+    ///
+    /// # Errors
+    /// [`SetupError::WrongSize`] or [`SetupError::NonFinite`].
+    ///
+    /// # Allocation
+    /// None.
+    pub fn update_model(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<(), SetupError> {
+        let h = self.horizon;
+        check_len("A", a, h * NX * NX)?;
+        check_len("B", b, h * NX * NU)?;
+        check_len("c", c, h * NX)?;
+        check_finite("A", a)?;
+        check_finite("B", b)?;
+        check_finite("c", c)?;
+        for i in 0..h {
+            for r in 0..NX {
+                for k in 0..NX {
+                    self.a[i][r][k] = a[(i * NX + r) * NX + k];
+                }
+                for k in 0..NU {
+                    self.b[i][r][k] = b[(i * NX + r) * NU + k];
+                }
+                self.c[i][r] = c[i * NX + r];
+            }
+        }
+        self.condense_hessian();
+        self.model_set = true;
+        Ok(())
+    }
+
+    /// Whether a model has been loaded.
+    pub fn has_model(&self) -> bool {
+        self.model_set
+    }
+
+    fn q_at(&self, i: usize) -> ([[f64; NX]; NX], f64) {
+        // Weight of x_i, i = 1..H.
+        let m = if i == self.horizon { self.weights.qf } else { self.weights.q };
+        (m, self.q_scale[i - 1])
+    }
+
+    fn condense_hessian(&mut self) {
+        let h = self.horizon;
+        let n = NU * h;
+        // Sensitivities G_{i,k}.
+        for k in 0..h {
+            self.gamma[k * h + k] = self.b[k];
+            for i in k + 1..h {
+                let prev = self.gamma[(i - 1) * h + k];
+                self.gamma[i * h + k] = mat_mul(&self.a[i], &prev);
+            }
+        }
+        self.p.fill(0.0);
+        for k in 0..h {
+            // W_{H-1} = Q_H G_{H,k}
+            let (qm, qs) = self.q_at(h);
+            let mut w = scale(&mat_mul(&qm, &self.gamma[(h - 1) * h + k]), qs);
+            self.w[h - 1] = w;
+            let mut j = h - 1;
+            while j > k {
+                // W_{j-1} = Q_j G_{j,k} + A_j' W_j
+                let (qm, qs) = self.q_at(j);
+                let qg = scale(&mat_mul(&qm, &self.gamma[(j - 1) * h + k]), qs);
+                let atw = mat_tmul(&self.a[j], &w);
+                w = add(&qg, &atw);
+                self.w[j - 1] = w;
+                j -= 1;
+            }
+            for j in k..h {
+                let blk = mat_tmul(&self.b[j], &self.w[j]); // NU x NU
+                for r in 0..NU {
+                    for cc in 0..NU {
+                        let v = 2.0 * blk[r][cc];
+                        // P[j*NU + r, k*NU + cc] and its mirror.
+                        self.p[(k * NU + cc) * n + j * NU + r] = v;
+                        self.p[(j * NU + r) * n + k * NU + cc] = v;
+                    }
+                }
+            }
+        }
+        let (r, s) = (self.weights.r, self.weights.s);
+        for i in 0..h {
+            add_block(&mut self.p, n, i, i, &r, 2.0 * self.r_scale[i]);
+        }
+        for i in 0..h.saturating_sub(1) {
+            let f = 2.0 * self.s_scale[i];
+            add_block(&mut self.p, n, i, i, &s, f);
+            add_block(&mut self.p, n, i + 1, i + 1, &s, f);
+            add_block(&mut self.p, n, i, i + 1, &s, -f);
+            add_block(&mut self.p, n, i + 1, i, &s, -f);
+        }
+        if self.weights.rate_from_previous {
+            add_block(&mut self.p, n, 0, 0, &s, 2.0);
+        }
+    }
+
+    /// The condensed Hessian `P` (column-major, `n x n`).
+    pub fn hessian(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// `G_{i,k}` (`NX x NU`), the sensitivity of `x_i` (i = 1..H) to `u_k` (k < i).
+    pub fn sensitivity(&self, i: usize, k: usize) -> &[[f64; NU]; NX] {
+        &self.gamma[(i - 1) * self.horizon + k]
+    }
+
+    /// The free response `xbar_i` (i = 0..H) of the last [`Condenser::gradient`] call.
+    pub fn free_response(&self, i: usize) -> &[f64; NX] {
+        &self.xbar[i]
+    }
+
+    /// The right-hand side: writes `q` (length `n`) and returns `c0`, for the initial state
+    /// `x0`, state references `refs` (`r_1..r_H`, `NX H`), input references `u_ref` (`NU H`)
+    /// and, when the weights anchor the first increment, the input applied last.
+    ///
+    /// # Allocation
+    /// None.
+    ///
+    /// # Panics
+    /// When a slice has the wrong length.
+    pub fn gradient(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, q: &mut [f64]) -> f64 {
+        let h = self.horizon;
+        assert!(x0.len() == NX && refs.len() == NX * h && u_ref.len() == NU * h && q.len() == NU * h);
+        self.xbar[0].copy_from_slice(x0);
+        for i in 0..h {
+            let ax = mat_vec(&self.a[i], &self.xbar[i]);
+            for r in 0..NX {
+                self.xbar[i + 1][r] = ax[r] + self.c[i][r];
+            }
+        }
+        let mut c0 = 0.0;
+        let mut lam = [0.0; NX];
+        for i in (1..=h).rev() {
+            let mut e = [0.0; NX];
+            for r in 0..NX {
+                e[r] = self.xbar[i][r] - refs[(i - 1) * NX + r];
+            }
+            let (qm, qs) = self.q_at(i);
+            let qe = mat_vec(&qm, &e);
+            let atl = mat_tvec(&self.a[i.min(h - 1)], &lam);
+            for r in 0..NX {
+                c0 += qs * e[r] * qe[r];
+                // lambda_i = Q_i e_i + A_i' lambda_{i+1} (lambda_{H+1} = 0)
+                lam[r] = qs * qe[r] + if i < h { atl[r] } else { 0.0 };
+            }
+            // q_{i-1} = 2 B_{i-1}' lambda_i
+            let btl = mat_tvec_b(&self.b[i - 1], &lam);
+            for cc in 0..NU {
+                q[(i - 1) * NU + cc] = 2.0 * btl[cc];
+            }
+        }
+        let (r, s) = (self.weights.r, self.weights.s);
+        for i in 0..h {
+            let ur = &u_ref[i * NU..(i + 1) * NU];
+            let rs = self.r_scale[i];
+            for a in 0..NU {
+                let mut ru = 0.0;
+                for b in 0..NU {
+                    ru += r[a][b] * ur[b];
+                }
+                q[i * NU + a] -= 2.0 * rs * ru;
+                c0 += rs * ur[a] * ru;
+            }
+        }
+        if self.weights.rate_from_previous {
+            if let Some(up) = u_prev {
+                for a in 0..NU {
+                    let mut su = 0.0;
+                    for b in 0..NU {
+                        su += s[a][b] * up[b];
+                    }
+                    q[a] -= 2.0 * su;
+                    c0 += up[a] * su;
+                }
+            }
+        }
+        c0
+    }
+}
+
+/// An independent dense condensing with faer, for tests and benchmarks: stacks
+/// `X = Phi x0 + Gamma U + w`, then `P = 2 (Gamma' Qbar Gamma + Rbar + D' Sbar D)` by faer's
+/// matrix products. Returns `(P column-major, q, c0)`.
+#[allow(clippy::too_many_arguments)]
+pub fn dense_reference<const NX: usize, const NU: usize>(
+    horizon: usize,
+    weights: &Weights<NX, NU>,
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    x0: &[f64],
+    refs: &[f64],
+    u_ref: &[f64],
+    u_prev: Option<&[f64]>,
+) -> (Vec<f64>, Vec<f64>, f64) {
+    use faer::Mat;
+    let h = horizon;
+    let (nxh, n) = (NX * h, NU * h);
+    let am = |i: usize, r: usize, k: usize| a[(i * NX + r) * NX + k];
+    let bm = |i: usize, r: usize, k: usize| b[(i * NX + r) * NU + k];
+    // Gamma (block row i = state x_{i+1}) and free response w by forward simulation of unit inputs.
+    let mut gamma = Mat::<f64>::zeros(nxh, n);
+    let mut free = vec![0.0; nxh];
+    let mut x = x0.to_vec();
+    for i in 0..h {
+        let mut xn = vec![0.0; NX];
+        for r in 0..NX {
+            xn[r] = (0..NX).map(|k| am(i, r, k) * x[k]).sum::<f64>() + c[i * NX + r];
+        }
+        free[i * NX..(i + 1) * NX].copy_from_slice(&xn);
+        x = xn;
+    }
+    for col in 0..n {
+        let (k, cc) = (col / NU, col % NU);
+        let mut x = vec![0.0; NX];
+        for r in 0..NX {
+            x[r] = bm(k, r, cc);
+        }
+        for i in k..h {
+            if i > k {
+                let mut xn = vec![0.0; NX];
+                for r in 0..NX {
+                    xn[r] = (0..NX).map(|kk| am(i, r, kk) * x[kk]).sum();
+                }
+                x = xn;
+            }
+            for r in 0..NX {
+                gamma[(i * NX + r, col)] = x[r];
+            }
+        }
+    }
+    let mut qbar = Mat::<f64>::zeros(nxh, nxh);
+    for i in 0..h {
+        let m = if i == h - 1 { weights.qf } else { weights.q };
+        for r in 0..NX {
+            for k in 0..NX {
+                qbar[(i * NX + r, i * NX + k)] = m[r][k];
+            }
+        }
+    }
+    let mut rbar = Mat::<f64>::zeros(n, n);
+    for i in 0..h {
+        for r in 0..NU {
+            for k in 0..NU {
+                rbar[(i * NU + r, i * NU + k)] = weights.r[r][k];
+            }
+        }
+    }
+    // D U = stacked increments (u_{i+1} - u_i), plus u_0 when anchored.
+    let rows = (h - 1) * NU + if weights.rate_from_previous { NU } else { 0 };
+    let mut d = Mat::<f64>::zeros(rows, n);
+    let mut sbar = Mat::<f64>::zeros(rows, rows);
+    let mut dref = vec![0.0; rows];
+    for i in 0..h - 1 {
+        for r in 0..NU {
+            d[(i * NU + r, (i + 1) * NU + r)] = 1.0;
+            d[(i * NU + r, i * NU + r)] = -1.0;
+        }
+    }
+    if weights.rate_from_previous {
+        let o = (h - 1) * NU;
+        for r in 0..NU {
+            d[(o + r, r)] = 1.0;
+            dref[o + r] = u_prev.map_or(0.0, |u| u[r]);
+        }
+    }
+    for blk in 0..rows / NU {
+        for r in 0..NU {
+            for k in 0..NU {
+                sbar[(blk * NU + r, blk * NU + k)] = weights.s[r][k];
+            }
+        }
+    }
+    let pm: Mat<f64> = (gamma.transpose() * &qbar * &gamma + &rbar + d.transpose() * &sbar * &d) * faer::Scale(2.0);
+    let e = Mat::<f64>::from_fn(nxh, 1, |i, _| free[i] - refs[i]);
+    let urm = Mat::<f64>::from_fn(n, 1, |i, _| u_ref[i]);
+    let drm = Mat::<f64>::from_fn(rows, 1, |i, _| dref[i]);
+    let qm: Mat<f64> = (gamma.transpose() * &qbar * &e - &rbar * &urm - d.transpose() * &sbar * &drm) * faer::Scale(2.0);
+    let c0m: Mat<f64> = e.transpose() * &qbar * &e + urm.transpose() * &rbar * &urm + drm.transpose() * &sbar * &drm;
+    let mut p = vec![0.0; n * n];
+    for j in 0..n {
+        for i in 0..n {
+            p[j * n + i] = pm[(i, j)];
+        }
+    }
+    let q = (0..n).map(|i| qm[(i, 0)]).collect();
+    (p, q, c0m[(0, 0)])
+}
+
+#[inline(always)]
+fn mat_mul<const R: usize, const K: usize, const C: usize>(x: &[[f64; K]; R], y: &[[f64; C]; K]) -> [[f64; C]; R] {
+    let mut o = [[0.0; C]; R];
+    for r in 0..R {
+        for k in 0..K {
+            let xr = x[r][k];
+            for c in 0..C {
+                o[r][c] += xr * y[k][c];
+            }
+        }
+    }
+    o
+}
+
+/// `x' y` for `x: K x R`, `y: K x C`.
+#[inline(always)]
+fn mat_tmul<const R: usize, const K: usize, const C: usize>(x: &[[f64; R]; K], y: &[[f64; C]; K]) -> [[f64; C]; R] {
+    let mut o = [[0.0; C]; R];
+    for k in 0..K {
+        for r in 0..R {
+            let xr = x[k][r];
+            for c in 0..C {
+                o[r][c] += xr * y[k][c];
+            }
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn mat_vec<const R: usize, const C: usize>(x: &[[f64; C]; R], v: &[f64; C]) -> [f64; R] {
+    let mut o = [0.0; R];
+    for r in 0..R {
+        for c in 0..C {
+            o[r] += x[r][c] * v[c];
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn mat_tvec<const N: usize>(x: &[[f64; N]; N], v: &[f64; N]) -> [f64; N] {
+    let mut o = [0.0; N];
+    for r in 0..N {
+        for c in 0..N {
+            o[c] += x[r][c] * v[r];
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn mat_tvec_b<const R: usize, const C: usize>(x: &[[f64; C]; R], v: &[f64; R]) -> [f64; C] {
+    let mut o = [0.0; C];
+    for r in 0..R {
+        for c in 0..C {
+            o[c] += x[r][c] * v[r];
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn scale<const R: usize, const C: usize>(x: &[[f64; C]; R], s: f64) -> [[f64; C]; R] {
+    let mut o = *x;
+    for row in o.iter_mut() {
+        for v in row.iter_mut() {
+            *v *= s;
+        }
+    }
+    o
+}
+
+#[inline(always)]
+fn add<const R: usize, const C: usize>(x: &[[f64; C]; R], y: &[[f64; C]; R]) -> [[f64; C]; R] {
+    let mut o = *x;
+    for r in 0..R {
+        for c in 0..C {
+            o[r][c] += y[r][c];
+        }
+    }
+    o
+}
+
+fn add_block<const NU: usize>(p: &mut [f64], n: usize, bi: usize, bj: usize, m: &[[f64; NU]; NU], f: f64) {
+    for r in 0..NU {
+        for c in 0..NU {
+            p[(bj * NU + c) * n + bi * NU + r] += f * m[r][c];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn recursion_matches_dense_faer_condensing() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for anchored in [false, true] {
+            let h = 7;
+            let mut w = Weights::<3, 2>::diagonal([1.0, 2.0, 0.1], [0.5, 0.2], [0.1, 0.05]);
+            w.qf[0][0] = 3.0;
+            w.q[0][1] = 0.2;
+            w.q[1][0] = 0.2;
+            w.rate_from_previous = anchored;
+            let a: Vec<f64> = (0..h * 9).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let b: Vec<f64> = (0..h * 6).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let c: Vec<f64> = (0..h * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let x0 = [0.3, -0.2, 0.1];
+            let refs: Vec<f64> = (0..h * 3).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let ur: Vec<f64> = (0..h * 2).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let up = [0.2, -0.1];
+            let mut cd = Condenser::<3, 2>::new(h, w).unwrap();
+            cd.update_model(&a, &b, &c).unwrap();
+            let mut q = vec![0.0; 2 * h];
+            let c0 = cd.gradient(&x0, &refs, &ur, Some(&up), &mut q);
+            let (pd, qd, c0d) = dense_reference::<3, 2>(h, &w, &a, &b, &c, &x0, &refs, &ur, Some(&up));
+            let err_p = cd.hessian().iter().zip(&pd).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            let err_q = q.iter().zip(&qd).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            assert!(err_p < 1e-10, "P differs by {err_p}");
+            assert!(err_q < 1e-10, "q differs by {err_q}");
+            assert!((c0 - c0d).abs() < 1e-10, "c0 {c0} vs {c0d}");
+        }
+    }
+}

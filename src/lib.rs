@@ -1,0 +1,5 @@
+//! The `agv` program's library half: every subcommand is a module of [`cmd`], so that the
+//! integration tests call the same code as the command line.
+#![deny(missing_docs)]
+
+pub mod cmd;

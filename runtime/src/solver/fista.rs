@@ -190,7 +190,7 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
             }
         }
         for (k, (dst, src)) in self.sets_scaled.iter_mut().zip(&self.sets).enumerate() {
-            *dst = src.scaled(&self.d[k * NU..(k + 1) * NU]);
+            dst.assign_scaled(src, &self.d[k * NU..(k + 1) * NU]);
         }
         // Step size: power iteration (warm-started from the last eigenvector), capped by the
         // Gershgorin bound, which is always safe.

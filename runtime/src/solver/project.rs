@@ -70,6 +70,17 @@ impl<const NU: usize> StagePolygon<NU> {
         s
     }
 
+    /// Overwrites `self` with `src` in the coordinates `y = u / d`, reusing `self`'s storage
+    /// (no allocation when `self` has as many rows as `src`).
+    pub fn assign_scaled(&mut self, src: &Self, d: &[f64]) {
+        for k in 0..NU {
+            self.lo[k] = src.lo[k] / d[k];
+            self.hi[k] = src.hi[k] / d[k];
+        }
+        self.rows.clear();
+        self.rows.extend(src.rows.iter().map(|(a, b)| (core::array::from_fn(|k| a[k] * d[k]), *b)));
+    }
+
     /// Whether `u` lies in the set up to a relative tolerance `tol`.
     pub fn contains(&self, u: &[f64], tol: f64) -> bool {
         for k in 0..NU {

@@ -1,0 +1,79 @@
+//! No heap allocation in `update_model` + `solve` after construction: 1000 cycles of the
+//! generated FISTA and ADMM solvers and of the NMPC on them, under a counting allocator.
+
+use agv_controllers::solvers::{UnicycleCorridorAdmm20, UnicycleFista20};
+use agv_runtime::limits::KinematicLimits;
+use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
+use agv_runtime::solver::{AdmmSettings, FistaSettings, InputSet, WarmStart};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const H: usize = 20;
+
+fn model(k: usize) -> ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H]) {
+    let mut a = [[[0.0; 3]; 3]; H];
+    let mut b = [[[0.0; 2]; 3]; H];
+    let mut c = [[0.0; 3]; H];
+    for i in 0..H {
+        let th = 0.01 * (i + k) as f64;
+        let (s, co) = th.sin_cos();
+        a[i] = [[1.0, 0.0, -0.02 * s], [0.0, 1.0, 0.02 * co], [0.0, 0.0, 1.0]];
+        b[i] = [[0.05 * co, 0.0], [0.05 * s, 0.0], [0.0, 0.05]];
+        c[i] = [0.02 * th * s, -0.02 * th * co, 0.0];
+    }
+    (a, b, c)
+}
+
+#[test]
+fn no_allocation_in_update_and_solve() {
+    let limits = KinematicLimits::default();
+    let set = InputSet::from_limits(H, &limits);
+    let mut fista = UnicycleFista20::new(UnicycleFista20::default_weights(), &set, FistaSettings::default()).unwrap();
+    let mut admm = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &set, AdmmSettings { max_iter: 200, ..AdmmSettings::default() }).unwrap();
+    let rows = [[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]; H];
+    let mut nmpc = Nmpc::new(UnicycleFista20::new(UnicycleFista20::default_weights(), &set, FistaSettings::default()).unwrap(), NmpcSettings::default()).unwrap();
+    let refs: [[f64; 3]; H] = std::array::from_fn(|i| [0.02 * (i + 1) as f64, 0.001 * i as f64, 0.01 * i as f64]);
+    let u_ref = [[0.4, 0.25]; H];
+    let refs_flat: Vec<f64> = refs.as_flattened().to_vec();
+    let u_ref_flat: Vec<f64> = u_ref.as_flattened().to_vec();
+    let dt = vec![0.05; H];
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for k in 0..1000 {
+        let (a, b, c) = model(k);
+        fista.update_model(&a, &b, &c).unwrap();
+        let warm = if k % 2 == 0 { WarmStart::Shifted } else { WarmStart::Cold };
+        let info = fista.solve(&[0.05, -0.03, 0.05], &refs, &u_ref, Some(&[0.3, 0.1]), warm);
+        assert!(info.objective.is_finite());
+        let bounds = [[1.0 + 0.001 * k as f64, 1.0, 1.0, 1.0]; H];
+        admm.set_state_rows(&rows, &bounds).unwrap();
+        admm.update_model(&a, &b, &c).unwrap();
+        let info = admm.solve(&[0.05, -0.03, 0.05], &refs, &u_ref, None, WarmStart::Previous);
+        assert!(info.objective.is_finite());
+        if k % 10 == 0 {
+            let info = nmpc.solve(&[0.05, -0.03, 0.05], &refs_flat, &u_ref_flat, &dt, None, NmpcStart::Shifted);
+            assert!(info.objective.is_finite());
+        }
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(after - before, 0, "{} heap allocations in 1000 update + solve cycles", after - before);
+}

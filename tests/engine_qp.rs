@@ -1,0 +1,149 @@
+//! The generated condensed solvers against Clarabel on the sparse (multiple-shooting)
+//! formulation of the same random LTV problems: objective, KKT residuals, feasibility, with
+//! active constraints, warm and cold starts and poorly scaled weights.
+
+mod common;
+
+use agv_runtime::solver::{AdmmSettings, FistaSettings, LtvQp, SolveStatus, WarmStart};
+use clarabel::solver::SolverStatus;
+use common::{condition_number, random_problem, LtvProblem};
+use mpc_codegen::condensed_mpc;
+use proptest::prelude::*;
+
+const H: usize = 8;
+
+#[condensed_mpc(states = 3, inputs = 2, horizon = 8, solver = fista, input_rows = 2, cost = full)]
+struct Fista8;
+
+#[condensed_mpc(states = 3, inputs = 2, horizon = 8, solver = admm, input_rows = 2, state_rows = 2)]
+struct Admm8;
+
+fn tight_fista() -> FistaSettings {
+    FistaSettings { eps_abs: 1e-11, max_iter: 400_000, ..FistaSettings::default() }
+}
+
+fn tight_admm() -> AdmmSettings {
+    AdmmSettings { eps_abs: 1e-11, eps_rel: 1e-11, max_iter: 400_000, ..AdmmSettings::default() }
+}
+
+fn arrays(p: &LtvProblem<3>) -> ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H], [[f64; 3]; H], [[f64; 2]; H]) {
+    let mut a = [[[0.0; 3]; 3]; H];
+    let mut b = [[[0.0; 2]; 3]; H];
+    let mut c = [[0.0; 3]; H];
+    let mut r = [[0.0; 3]; H];
+    let mut ur = [[0.0; 2]; H];
+    for i in 0..H {
+        for x in 0..3 {
+            for k in 0..3 {
+                a[i][x][k] = p.a[(i * 3 + x) * 3 + k];
+            }
+            for k in 0..2 {
+                b[i][x][k] = p.b[(i * 3 + x) * 2 + k];
+            }
+            c[i][x] = p.c[i * 3 + x];
+            r[i][x] = p.refs[i * 3 + x];
+        }
+        ur[i] = [p.u_ref[2 * i], p.u_ref[2 * i + 1]];
+    }
+    (a, b, c, r, ur)
+}
+
+fn close(ours: f64, reference: f64) -> bool {
+    (ours - reference).abs() <= 1e-6 * reference.abs() + 1e-9
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn fista_matches_clarabel(seed in any::<u64>(), badly_scaled in any::<bool>(), anchored in any::<bool>(), warm_mode in 0u8..3) {
+        let p = random_problem::<3>(seed, H, badly_scaled, anchored, 0);
+        let (a, b, c, r, ur) = arrays(&p);
+        let mut qp = Fista8::new(p.weights, &p.inputs, tight_fista()).unwrap();
+        qp.update_model(&a, &b, &c).unwrap();
+        let kappa = condition_number(qp.inner().hessian_in_use(), 2 * H);
+        prop_assume!(kappa < 1e6);
+        let (st, j_ref, u_ref_sol) = p.clarabel(false);
+        prop_assert_eq!(st, SolverStatus::Solved);
+        let up = Some(&p.u_prev);
+        let warm: Vec<f64> = u_ref_sol.iter().enumerate().map(|(i, x)| x + 0.3 * ((i as f64) * 1.7).sin()).collect();
+        let info = match warm_mode {
+            0 => qp.solve(&p.x0, &r, &ur, up, WarmStart::Cold),
+            1 => qp.solve(&p.x0, &r, &ur, up, WarmStart::Given(&warm)),
+            _ => {
+                let _ = qp.solve(&p.x0, &r, &ur, up, WarmStart::Cold);
+                qp.solve(&p.x0, &r, &ur, up, WarmStart::Previous)
+            }
+        };
+        prop_assert_eq!(info.status, SolveStatus::Solved, "kappa {}", kappa);
+        prop_assert!(close(info.objective, j_ref), "objective {} vs Clarabel {} (kappa {})", info.objective, j_ref, kappa);
+        let u = qp.inner().solution().to_vec();
+        // The condensed objective equals the sparse one evaluated by simulation.
+        let j_sparse = p.cost(&u);
+        prop_assert!((j_sparse - info.objective).abs() <= 1e-9 * (1.0 + j_sparse.abs()), "condensed {} vs simulated {}", info.objective, j_sparse);
+        let kkt = qp.inner_mut().kkt_residual();
+        prop_assert!(kkt <= 1e-6, "KKT residual {}", kkt);
+        prop_assert!(qp.inner().max_violation() <= 1e-9);
+    }
+
+    #[test]
+    fn admm_matches_clarabel(seed in any::<u64>(), badly_scaled in any::<bool>(), anchored in any::<bool>(), warm in any::<bool>()) {
+        let p = random_problem::<3>(seed, H, badly_scaled, anchored, 2);
+        let (a, b, c, r, ur) = arrays(&p);
+        let mut qp = Admm8::new(p.weights, &p.inputs, tight_admm()).unwrap();
+        let mut f = [[[0.0; 3]; 2]; H];
+        let mut fb = [[0.0; 2]; H];
+        for i in 0..H {
+            for k in 0..2 {
+                for x in 0..3 {
+                    f[i][k][x] = p.f[(i * 2 + k) * 3 + x];
+                }
+                fb[i][k] = p.fb[i * 2 + k];
+            }
+        }
+        qp.set_state_rows(&f, &fb).unwrap();
+        qp.update_model(&a, &b, &c).unwrap();
+        let kappa = condition_number(qp.inner().hessian_in_use(), 2 * H);
+        prop_assume!(kappa < 1e6);
+        let (st, j_ref, _) = p.clarabel(true);
+        prop_assert_eq!(st, SolverStatus::Solved);
+        let up = Some(&p.u_prev);
+        let info = if warm {
+            let _ = qp.solve(&p.x0, &r, &ur, up, WarmStart::Cold);
+            qp.solve(&p.x0, &r, &ur, up, WarmStart::Previous)
+        } else {
+            qp.solve(&p.x0, &r, &ur, up, WarmStart::Cold)
+        };
+        prop_assert_eq!(info.status, SolveStatus::Solved, "kappa {}", kappa);
+        prop_assert!(close(info.objective, j_ref), "objective {} vs Clarabel {} (kappa {})", info.objective, j_ref, kappa);
+        let u = qp.inner().solution().to_vec();
+        prop_assert!((p.cost(&u) - info.objective).abs() <= 1e-9 * (1.0 + info.objective.abs()));
+        prop_assert!(info.primal_residual <= 1e-6 && info.dual_residual <= 1e-6);
+        let viol = qp.inner().input_sets().iter().enumerate().map(|(k, s)| s.violation(&u[2 * k..2 * k + 2])).fold(0.0, f64::max);
+        prop_assert!(viol <= 1e-6, "input violation {}", viol);
+        prop_assert!(qp.inner().max_state_violation() <= 1e-6, "state-row violation {}", qp.inner().max_state_violation());
+    }
+}
+
+/// Box-only problems with other dimensions: 4 states, 1 input (FISTA clamps).
+#[condensed_mpc(states = 4, inputs = 1, horizon = 6, solver = fista)]
+struct Fista4x1;
+
+#[test]
+fn box_only_other_dimensions_match_a_projected_reference() {
+    use agv_runtime::solver::{InputSet, Weights};
+    let w = Weights::<4, 1>::diagonal([1.0, 0.5, 2.0, 0.1], [0.05], [0.01]);
+    let set = InputSet::<1>::uniform(6, [-0.2], [0.3], &[], &[]);
+    let mut qp = Fista4x1::new(w, &set, tight_fista()).unwrap();
+    let a = [[[1.0, 0.1, 0.0, 0.0], [0.0, 1.0, 0.1, 0.0], [0.0, 0.0, 1.0, 0.1], [0.0, 0.0, 0.0, 1.0]]; 6];
+    let b = [[[0.0], [0.0], [0.0], [0.1]]; 6];
+    let c = [[0.0; 4]; 6];
+    qp.update_model(&a, &b, &c).unwrap();
+    let info = qp.solve(&[1.0, 0.0, 0.0, 0.0], &[[0.0; 4]; 6], &[[0.0]; 6], None, WarmStart::Cold);
+    assert_eq!(info.status, SolveStatus::Solved);
+    assert!(qp.inner_mut().kkt_residual() < 1e-8);
+    assert!(qp.solution().iter().all(|u| u[0] >= -0.2 - 1e-12 && u[0] <= 0.3 + 1e-12));
+    // Wrong dimensions are compile errors; the trait view agrees with the typed one.
+    assert_eq!(LtvQp::horizon(&qp), Fista4x1::HORIZON);
+    assert_eq!(Fista4x1::NZ, 6);
+}

@@ -6,6 +6,7 @@
 //! baselines, and the tick-driven hierarchy that joins them to the RESO low level.
 #![deny(missing_docs)]
 
+pub mod smoothing;
 pub mod solvers;
 pub mod astar;
 pub mod dynamics;

@@ -73,6 +73,11 @@ pub fn emit(spec: &Spec) -> TokenStream {
                 &self.inner
             }
 
+            /// The underlying run-time solver, by value.
+            pub fn into_inner(self) -> #inner_ty {
+                self.inner
+            }
+
             /// The underlying run-time solver, mutably.
             pub fn inner_mut(&mut self) -> &mut #inner_ty {
                 &mut self.inner

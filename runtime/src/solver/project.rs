@@ -13,6 +13,11 @@ pub struct StagePolygon<const NU: usize> {
     lo: [f64; NU],
     hi: [f64; NU],
     rows: Vec<([f64; NU], f64)>,
+    /// For two inputs with rows: the polygon's vertices, counter-clockwise, and the edge
+    /// vectors `e_k = v_{k+1} - v_k` with `1 / |e_k|^2` (0 for a degenerate edge).
+    verts: Vec<[f64; 2]>,
+    edges: Vec<([f64; 2], f64)>,
+    scratch: Vec<[f64; 2]>,
 }
 
 const FEAS_TOL: f64 = 1e-12;
@@ -47,27 +52,65 @@ impl<const NU: usize> StagePolygon<NU> {
                 return Err(SetupError::EmptyInputSet { stage, detail: format!("row {k} reads 0 <= {b}") });
             }
         }
-        let set = Self { lo, hi, rows };
+        let cap = 5 + rows.len();
+        let mut set = Self { lo, hi, rows, verts: Vec::with_capacity(cap), edges: Vec::with_capacity(cap), scratch: Vec::with_capacity(cap) };
         if NU == 2 && !set.rows.is_empty() && set.some_feasible_point().is_none() {
             let detail = set.conflict_description();
             return Err(SetupError::EmptyInputSet { stage, detail });
         }
+        set.build_polygon();
         Ok(set)
     }
 
     /// The same set in the coordinates `y = u / d` (`d > 0` per input).
     pub fn scaled(&self, d: &[f64]) -> Self {
         let mut s = self.clone();
-        for k in 0..NU {
-            s.lo[k] = self.lo[k] / d[k];
-            s.hi[k] = self.hi[k] / d[k];
-        }
-        for (a, _) in s.rows.iter_mut() {
-            for k in 0..NU {
-                a[k] *= d[k];
-            }
-        }
+        s.assign_scaled(self, d);
         s
+    }
+
+    /// Vertices of the polygon (two inputs with rows): the box clipped by every row
+    /// (Sutherland-Hodgman), within the preallocated capacity.
+    fn build_polygon(&mut self) {
+        self.verts.clear();
+        self.edges.clear();
+        if NU != 2 || self.rows.is_empty() {
+            return;
+        }
+        let big = 1e12;
+        let (x0, x1) = (self.lo[0].max(-big), self.hi[0].min(big));
+        let (y0, y1) = (self.lo[1].max(-big), self.hi[1].min(big));
+        self.verts.extend_from_slice(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
+        for r in 0..self.rows.len() {
+            let (a, b) = self.rows[r];
+            if !b.is_finite() {
+                continue;
+            }
+            self.scratch.clear();
+            let n = self.verts.len();
+            for k in 0..n {
+                let p = self.verts[k];
+                let q = self.verts[(k + 1) % n];
+                let fp = a[0] * p[0] + a[1] * p[1] - b;
+                let fq = a[0] * q[0] + a[1] * q[1] - b;
+                if fp <= 0.0 {
+                    self.scratch.push(p);
+                }
+                if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
+                    let t = fp / (fp - fq);
+                    self.scratch.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+                }
+            }
+            std::mem::swap(&mut self.verts, &mut self.scratch);
+        }
+        let n = self.verts.len();
+        for k in 0..n {
+            let p = self.verts[k];
+            let q = self.verts[(k + 1) % n];
+            let e = [q[0] - p[0], q[1] - p[1]];
+            let ee = e[0] * e[0] + e[1] * e[1];
+            self.edges.push((e, if ee > 0.0 { 1.0 / ee } else { 0.0 }));
+        }
     }
 
     /// Overwrites `self` with `src` in the coordinates `y = u / d`, reusing `self`'s storage
@@ -79,6 +122,7 @@ impl<const NU: usize> StagePolygon<NU> {
         }
         self.rows.clear();
         self.rows.extend(src.rows.iter().map(|(a, b)| (core::array::from_fn(|k| a[k] * d[k]), *b)));
+        self.build_polygon();
     }
 
     /// Whether `u` lies in the set up to a relative tolerance `tol`.
@@ -115,51 +159,21 @@ impl<const NU: usize> StagePolygon<NU> {
         if self.contains(u, FEAS_TOL) {
             return;
         }
+        // Outside a convex polygon the projection is the closest point of its boundary.
         let p = [u[0], u[1]];
-        let mut best = [f64::NAN; 2];
+        let mut best = [p[0].clamp(self.lo[0], self.hi[0]), p[1].clamp(self.lo[1], self.hi[1])];
         let mut best_d = f64::INFINITY;
-        // Half-planes: the box sides, then the rows.
-        let n = 4 + self.rows.len();
-        for j in 0..n {
-            let Some((a, b)) = self.halfplane(j) else { continue };
-            let viol = a[0] * p[0] + a[1] * p[1] - b;
-            if viol > 0.0 {
-                let nn = a[0] * a[0] + a[1] * a[1];
-                let c = [p[0] - viol / nn * a[0], p[1] - viol / nn * a[1]];
-                if self.contains(&c, FEAS_TOL) {
-                    u[0] = c[0];
-                    u[1] = c[1];
-                    return;
-                }
+        for (v, (e, inv)) in self.verts.iter().zip(&self.edges) {
+            let t = (((p[0] - v[0]) * e[0] + (p[1] - v[1]) * e[1]) * inv).clamp(0.0, 1.0);
+            let c = [v[0] + t * e[0], v[1] + t * e[1]];
+            let d = (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]);
+            if d < best_d {
+                best_d = d;
+                best = c;
             }
         }
-        for i in 0..n {
-            let Some((ai, bi)) = self.halfplane(i) else { continue };
-            for j in i + 1..n {
-                let Some((aj, bj)) = self.halfplane(j) else { continue };
-                let det = ai[0] * aj[1] - ai[1] * aj[0];
-                if det.abs() < 1e-14 * (ai[0].abs() + ai[1].abs()) * (aj[0].abs() + aj[1].abs()) {
-                    continue;
-                }
-                let c = [(bi * aj[1] - bj * ai[1]) / det, (ai[0] * bj - aj[0] * bi) / det];
-                if self.contains(&c, 1e-10) {
-                    let d = (c[0] - p[0]).powi(2) + (c[1] - p[1]).powi(2);
-                    if d < best_d {
-                        best_d = d;
-                        best = c;
-                    }
-                }
-            }
-        }
-        if best_d.is_finite() {
-            u[0] = best[0];
-            u[1] = best[1];
-        } else {
-            // Unreachable for a set checked non-empty; stay inside the box at least.
-            for k in 0..NU {
-                u[k] = u[k].clamp(self.lo[k], self.hi[k]);
-            }
-        }
+        u[0] = best[0];
+        u[1] = best[1];
     }
 
     /// Half-plane `j` as `a' u <= b` for two inputs: 0..4 the box sides (None if infinite).
@@ -184,6 +198,9 @@ impl<const NU: usize> StagePolygon<NU> {
             lo: core::array::from_fn(|k| self.lo[k].max(-big)),
             hi: core::array::from_fn(|k| self.hi[k].min(big)),
             rows: self.rows.clone(),
+            verts: Vec::new(),
+            edges: Vec::new(),
+            scratch: Vec::new(),
         };
         let n = 4 + self.rows.len();
         for i in 0..n {

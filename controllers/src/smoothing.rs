@@ -1,0 +1,370 @@
+//! MPC-based improved path planning: Algorithm 1 of the paper (`equ:delta_t`, `equ:T`,
+//! `equ:MPC`, `equ:model_trajectory`, `equ:cost`) on the generated condensed solvers, plus
+//! what a vehicle on a real map needs: corridor constraints that keep the smoothed path in
+//! free space.
+//!
+//! Windows follow `../shared/anchors/smoothing.py`: references `r_k = (x_k, y_k, theta_k)` with
+//! `theta_k` the direction of segment `k -> k+1` (unwrapped; the last repeats), steps
+//! `dt_k = |r_{k+1} - r_k| / v_c`, `u_ref = (v_c, 0)`; window `k` has horizon
+//! `H_k = min(H, N - 1 - k)`, keeps its first `H_u` states (all of them in the last window),
+//! and the next window starts from the last state kept. A window shorter than the solver's
+//! fixed horizon is padded with zero-length steps whose state and increment weights are zero
+//! and whose inputs rest at `u_ref`, so its objective equals the shorter window's.
+
+use crate::map::InflatedGrid;
+use crate::solvers::{paper_input_set, realtime_admm_settings, UnicycleCorridorAdmm20, UnicycleFista20};
+use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
+use agv_runtime::solver::{FistaSettings, LtvQp, SetupError, SolveStatus};
+
+/// Settings of Algorithm 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmoothingSettings {
+    /// Constant reference speed `v_c` (m/s). Paper: 0.4.
+    pub v_c: f64,
+    /// Update horizon `H_u` (the planning horizon `H` is the solver's, 20). Paper: 10.
+    pub update_horizon: usize,
+    /// Largest half-size of a corridor box (m).
+    pub corridor_max_half_m: f64,
+    /// SQP iterations per window.
+    pub max_sqp_iter: usize,
+}
+
+impl Default for SmoothingSettings {
+    fn default() -> Self {
+        Self { v_c: 0.4, update_horizon: 10, corridor_max_half_m: 1.0, max_sqp_iter: 20 }
+    }
+}
+
+/// Why smoothing could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum SmoothingError {
+    /// Fewer than two waypoints, or a non-finite one.
+    #[error("the path needs at least 2 finite waypoints ({0})")]
+    BadPath(String),
+    /// Two consecutive waypoints coincide: `dt_k = 0` would make the reference timing singular.
+    #[error("waypoints {0} and {1} coincide")]
+    DuplicateWaypoint(usize, usize),
+    /// A setting is out of range.
+    #[error("setting {name} = {value} is invalid: {reason}")]
+    BadSetting {
+        /// Field.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// Range allowed.
+        reason: &'static str,
+    },
+    /// The solver could not be set up.
+    #[error("solver setup failed: {0}")]
+    Setup(#[from] SetupError),
+}
+
+/// How smoothing ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SmoothStatus {
+    /// Every window solved; the path is smoothed (and, with a map, collision-free).
+    Smoothed,
+    /// Some window did not converge within its cap; its best iterate was used.
+    SmoothedWithUnconvergedWindows,
+    /// No collision-free smoothing was found: the original path is returned.
+    OriginalKept,
+}
+
+impl SmoothStatus {
+    /// Lower-case name, as printed in JSON.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SmoothStatus::Smoothed => "smoothed",
+            SmoothStatus::SmoothedWithUnconvergedWindows => "smoothed_unconverged_windows",
+            SmoothStatus::OriginalKept => "original_kept",
+        }
+    }
+}
+
+/// A smoothed path.
+#[derive(Clone, Debug)]
+pub struct SmoothedPath {
+    /// States `r*_0..r*_{N-1}` (x, y, theta).
+    pub states: Vec<[f64; 3]>,
+    /// Inputs applied between them (N - 1).
+    pub inputs: Vec<[f64; 2]>,
+    /// The NMPC objective of every window, in the anchors' convention.
+    pub window_objectives: Vec<f64>,
+    /// SQP iterations of every window.
+    pub window_sqp_iterations: Vec<usize>,
+    /// Outcome.
+    pub status: SmoothStatus,
+}
+
+impl SmoothedPath {
+    /// Sum of the window objectives.
+    pub fn objective_sum(&self) -> f64 {
+        self.window_objectives.iter().sum()
+    }
+}
+
+/// The references and steps of `path_reference` in the anchors.
+///
+/// # Errors
+/// [`SmoothingError`] for fewer than 2 or non-finite waypoints, or coinciding ones.
+pub fn path_reference(path: &[[f64; 2]], v_c: f64) -> Result<(Vec<[f64; 3]>, Vec<f64>), SmoothingError> {
+    if path.len() < 2 {
+        return Err(SmoothingError::BadPath(format!("{} given", path.len())));
+    }
+    if let Some(i) = path.iter().position(|p| !p[0].is_finite() || !p[1].is_finite()) {
+        return Err(SmoothingError::BadPath(format!("waypoint {i} is not finite")));
+    }
+    if !(v_c.is_finite() && v_c > 0.0) {
+        return Err(SmoothingError::BadSetting { name: "v_c", value: v_c, reason: "must be finite and > 0" });
+    }
+    let n = path.len();
+    let mut th = Vec::with_capacity(n);
+    let mut dt = Vec::with_capacity(n - 1);
+    for k in 0..n - 1 {
+        let (dx, dy) = (path[k + 1][0] - path[k][0], path[k + 1][1] - path[k][1]);
+        let d = dx.hypot(dy);
+        if d <= 1e-12 {
+            return Err(SmoothingError::DuplicateWaypoint(k, k + 1));
+        }
+        th.push(dy.atan2(dx));
+        dt.push(d / v_c);
+    }
+    th.push(th[n - 2]);
+    for k in 1..n {
+        // np.unwrap: keep consecutive differences within (-pi, pi].
+        let mut d = th[k] - th[k - 1];
+        while d > std::f64::consts::PI {
+            d -= 2.0 * std::f64::consts::PI;
+        }
+        while d < -std::f64::consts::PI {
+            d += 2.0 * std::f64::consts::PI;
+        }
+        th[k] = th[k - 1] + d;
+    }
+    Ok((path.iter().zip(th).map(|(p, t)| [p[0], p[1], t]).collect(), dt))
+}
+
+const H: usize = UnicycleFista20::HORIZON;
+
+/// A convex free region per waypoint: an axis-aligned box of free inflated-grid cells grown
+/// from the waypoint's cell, as `[x_min, x_max, y_min, y_max]` of the cell centres the path
+/// may occupy.
+pub fn corridor_box(grid: &InflatedGrid, x: f64, y: f64, max_half_m: f64) -> Option<[f64; 4]> {
+    let g = grid.grid();
+    let c = g.world_to_cell(x, y)?;
+    if !grid.is_free(c) {
+        return None;
+    }
+    let res = g.resolution_m();
+    let max_cells = (max_half_m / res).floor().max(0.0) as usize;
+    let (mut c0, mut c1, mut r0, mut r1) = (c.col, c.col, c.row, c.row);
+    let free_col = |col: usize, r0: usize, r1: usize| (r0..=r1).all(|row| grid.is_free(crate::map::Cell { col, row }));
+    let free_row = |row: usize, c0: usize, c1: usize| (c0..=c1).all(|col| grid.is_free(crate::map::Cell { col, row }));
+    let mut grew = true;
+    while grew {
+        grew = false;
+        if c.col - c0 < max_cells && c0 > 0 && free_col(c0 - 1, r0, r1) {
+            c0 -= 1;
+            grew = true;
+        }
+        if c1 - c.col < max_cells && c1 + 1 < g.width() && free_col(c1 + 1, r0, r1) {
+            c1 += 1;
+            grew = true;
+        }
+        if c.row - r0 < max_cells && r0 > 0 && free_row(r0 - 1, c0, c1) {
+            r0 -= 1;
+            grew = true;
+        }
+        if r1 - c.row < max_cells && r1 + 1 < g.height() && free_row(r1 + 1, c0, c1) {
+            r1 += 1;
+            grew = true;
+        }
+    }
+    let lo = g.cell_center(crate::map::Cell { col: c0, row: r0 });
+    let hi = g.cell_center(crate::map::Cell { col: c1, row: r1 });
+    Some([lo[0].min(hi[0]), lo[0].max(hi[0]), lo[1].min(hi[1]), lo[1].max(hi[1])])
+}
+
+/// Runs Algorithm 1 over any unicycle NMPC whose QP has horizon 20. `corridors[k]` (one per
+/// waypoint) bounds the predicted state near waypoint `k` when given (the solver must then be
+/// the corridor ADMM, see [`smooth`]).
+fn run_windows<S: LtvQp<3, 2>>(
+    nmpc: &mut Nmpc<S>,
+    refs_all: &[[f64; 3]],
+    dt_all: &[f64],
+    settings: &SmoothingSettings,
+    mut set_corridor: impl FnMut(&mut Nmpc<S>, usize, usize) -> Result<(), SetupError>,
+) -> Result<SmoothedPath, SmoothingError> {
+    let n = refs_all.len();
+    let hu = settings.update_horizon;
+    let mut states = vec![refs_all[0]];
+    let mut inputs = Vec::with_capacity(n - 1);
+    let mut objectives = Vec::new();
+    let mut sqp = Vec::new();
+    let mut all_ok = true;
+    let (mut k, mut z) = (0usize, refs_all[0]);
+    let u_ref: Vec<f64> = (0..H).flat_map(|_| [settings.v_c, 0.0]).collect();
+    let mut refs = vec![0.0; 3 * H];
+    let mut dt = vec![0.0; H];
+    let (mut qs, mut rs, mut ss) = (vec![1.0; H], vec![1.0; H], vec![1.0; H - 1]);
+    while k < n - 1 {
+        let hk = H.min(n - 1 - k);
+        for i in 0..H {
+            let src = refs_all[(k + 1 + i).min(k + hk)];
+            refs[3 * i..3 * i + 3].copy_from_slice(&src);
+            dt[i] = if i < hk { dt_all[k + i] } else { 0.0 };
+            qs[i] = if i < hk { 1.0 } else { 0.0 };
+            if i + 1 < H {
+                ss[i] = if i + 1 < hk { 1.0 } else { 0.0 };
+            }
+            rs[i] = 1.0;
+        }
+        nmpc.qp_mut().set_stage_scales(&qs, &rs, &ss)?;
+        set_corridor(nmpc, k, hk)?;
+        let info = nmpc.solve(&z, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+        all_ok &= info.status == SolveStatus::Solved;
+        objectives.push(info.objective);
+        sqp.push(info.sqp_iterations);
+        let last = k + hk == n - 1;
+        let keep = if last { hk } else { hu.min(hk) };
+        let zs = nmpc.states();
+        let us = nmpc.inputs();
+        for i in 0..keep {
+            states.push([zs[3 * (i + 1)], zs[3 * (i + 1) + 1], zs[3 * (i + 1) + 2]]);
+            inputs.push([us[2 * i], us[2 * i + 1]]);
+        }
+        z = *states.last().expect("non-empty");
+        k += keep;
+    }
+    Ok(SmoothedPath {
+        states,
+        inputs,
+        window_objectives: objectives,
+        window_sqp_iterations: sqp,
+        status: if all_ok { SmoothStatus::Smoothed } else { SmoothStatus::SmoothedWithUnconvergedWindows },
+    })
+}
+
+fn check_settings(s: &SmoothingSettings) -> Result<(), SmoothingError> {
+    if s.update_horizon == 0 || s.update_horizon >= H {
+        return Err(SmoothingError::BadSetting { name: "update_horizon", value: s.update_horizon as f64, reason: "must satisfy 1 <= H_u < H = 20" });
+    }
+    if !(s.corridor_max_half_m.is_finite() && s.corridor_max_half_m > 0.0) {
+        return Err(SmoothingError::BadSetting { name: "corridor_max_half_m", value: s.corridor_max_half_m, reason: "must be finite and > 0" });
+    }
+    if s.max_sqp_iter == 0 {
+        return Err(SmoothingError::BadSetting { name: "max_sqp_iter", value: 0.0, reason: "must be >= 1" });
+    }
+    Ok(())
+}
+
+/// Algorithm 1 without a map, on the generated FISTA solver, every window solved to
+/// convergence (tight tolerances: this is what reproduces IPOPT).
+///
+/// # Errors
+/// [`SmoothingError`] for a bad path or settings.
+pub fn smooth_free(path: &[[f64; 2]], settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
+    check_settings(settings)?;
+    let (refs, dt) = path_reference(path, settings.v_c)?;
+    let qp = UnicycleFista20::new(UnicycleFista20::default_weights(), &paper_input_set(H), FistaSettings { eps_abs: 1e-10, max_iter: 20_000, measure_time: false, ..FistaSettings::default() })?;
+    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter, step_tol: 1e-9, ..NmpcSettings::default() })?;
+    run_windows(&mut nmpc, &refs, &dt, settings, |_, _, _| Ok(()))
+}
+
+/// Algorithm 1 with corridor constraints from the inflated grid (ADMM with 4 state rows per
+/// stage), followed by a dense collision check of the result. Where a waypoint has no free
+/// corridor or the smoothed path still collides, the original path is returned with
+/// [`SmoothStatus::OriginalKept`].
+///
+/// # Errors
+/// [`SmoothingError`] for a bad path or settings.
+pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
+    check_settings(settings)?;
+    let (refs, dt) = path_reference(path, settings.v_c)?;
+    let original = || SmoothedPath {
+        states: refs.clone(),
+        inputs: dt.iter().map(|_| [settings.v_c, 0.0]).collect(),
+        window_objectives: Vec::new(),
+        window_sqp_iterations: Vec::new(),
+        status: SmoothStatus::OriginalKept,
+    };
+    let mut boxes = Vec::with_capacity(refs.len());
+    for r in &refs {
+        match corridor_box(grid, r[0], r[1], settings.corridor_max_half_m) {
+            Some(b) => boxes.push(b),
+            None => return Ok(original()),
+        }
+    }
+    let qp = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &paper_input_set(H), realtime_admm_settings())?;
+    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter, step_tol: 1e-6, ..NmpcSettings::default() })?;
+    let rows = [[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]; H];
+    let mut bounds = [[f64::INFINITY; 4]; H];
+    let out = run_windows(&mut nmpc, &refs, &dt, settings, |nm, k, hk| {
+        for (i, b) in bounds.iter_mut().enumerate() {
+            *b = if i < hk {
+                let bx = boxes[k + 1 + i];
+                [bx[1], -bx[0], bx[3], -bx[2]]
+            } else {
+                [f64::INFINITY; 4]
+            };
+        }
+        nm.qp_mut().set_state_rows(&rows, &bounds)
+    })?;
+    let xy: Vec<[f64; 2]> = out.states.iter().map(|s| [s[0], s[1]]).collect();
+    if !grid.check_polyline(&xy).is_collision_free() {
+        return Ok(original());
+    }
+    Ok(out)
+}
+
+/// Largest distance from any point of `path` to the polyline `poly` (m).
+pub fn max_deviation(path: &[[f64; 2]], poly: &[[f64; 2]]) -> f64 {
+    path.iter()
+        .map(|p| {
+            poly.windows(2)
+                .map(|s| {
+                    let (a, b) = (s[0], s[1]);
+                    let ab = [b[0] - a[0], b[1] - a[1]];
+                    let l2 = (ab[0] * ab[0] + ab[1] * ab[1]).max(1e-30);
+                    let t = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / l2).clamp(0.0, 1.0);
+                    (p[0] - a[0] - t * ab[0]).hypot(p[1] - a[1] - t * ab[1])
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The anchors' rough path (../shared/anchors/common.py `rough_path`): 201 waypoints on a
+/// 0.05 m grid, 60 east, 4 north-east, 60 north, 76 west.
+pub fn anchor_rough_path() -> Vec<[f64; 2]> {
+    let mut moves = vec![(1, 0); 60];
+    moves.extend(vec![(1, 1); 4]);
+    moves.extend(vec![(0, 1); 60]);
+    moves.extend(vec![(-1, 0); 76]);
+    let mut p = vec![(0i32, 0i32)];
+    for (dx, dy) in moves {
+        let l = *p.last().expect("non-empty");
+        p.push((l.0 + dx, l.1 + dy));
+    }
+    p.into_iter().map(|(x, y)| [0.05 * x as f64, 0.05 * y as f64]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reference_headings_and_steps_follow_the_anchors() {
+        let p = anchor_rough_path();
+        let (r, dt) = path_reference(&p, 0.4).unwrap();
+        assert_eq!(r.len(), 201);
+        assert_eq!(dt.len(), 200);
+        assert!((dt[0] - 0.05 / 0.4).abs() < 1e-15);
+        assert!((r[60][2] - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        // The turn west is +90 degrees from north: unwrapped to pi, not -pi.
+        assert!((r[199][2] - std::f64::consts::PI).abs() < 1e-12);
+        assert!(path_reference(&[[0.0, 0.0], [0.0, 0.0]], 0.4).is_err());
+        assert!(path_reference(&[[0.0, 0.0]], 0.4).is_err());
+        assert!(path_reference(&[[0.0, f64::NAN], [1.0, 0.0]], 0.4).is_err());
+    }
+}

@@ -1,7 +1,90 @@
-//! Placeholder benchmark file.
+//! Planning benchmarks.
+//!
+//! * `astar/warehouse`: one A* search on the Nav2 warehouse map of `../shared/maps` (1006 x 1674
+//!   cells at 0.03 m, inflated by 0.3 m), corner to corner, (-13, -23) to (13, 23): a 61 m path
+//!   around the shelving, about 470 000 cells expanded. The planner's buffers are reused, as a
+//!   long-running planner would. Where `../shared` is absent this benchmark is skipped, saying
+//!   so, and `astar/paper_map` below stands in.
+//! * `astar/paper_map`: A to B of the paper's scenario on the built-in warehouse (400 x 240).
+//! * `map/inflate/warehouse` (or `map/inflate/paper_map`): the exact distance transform and
+//!   inflation of the whole map.
+//! * `velocity/paper_scenario`: the reference velocity planner on A -> B -> C (A* poses, about
+//!   37 m with five in-place turns).
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+use agv_controllers::astar::{self, Planner};
+use agv_controllers::map::{OccupancyGrid, Pose};
+use agv_controllers::velocity::{self, VelocitySettings};
+use agv_controllers::warehouse;
+use agv_runtime::limits::KinematicLimits;
 use criterion::{criterion_group, criterion_main, Criterion};
 
-fn placeholder(_c: &mut Criterion) {}
+fn shared_warehouse() -> Option<OccupancyGrid> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/maps/warehouse.yaml");
+    match OccupancyGrid::load(&path) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            eprintln!(
+                "astar/warehouse skipped: {} not loaded ({e}); benchmarking the built-in paper map \
+                 (astar/paper_map) instead",
+                path.display()
+            );
+            None
+        }
+    }
+}
 
-criterion_group!(benches, placeholder);
+fn bench_astar(c: &mut Criterion) {
+    let mut group = c.benchmark_group("astar");
+    group.sample_size(20).measurement_time(Duration::from_secs(8));
+    if let Some(map) = shared_warehouse() {
+        let grid = map.inflate(0.3).expect("radius is valid");
+        let (start, goal) = (Pose::new(-13.0, -23.0, 0.0), Pose::new(13.0, 23.0, 0.0));
+        let mut planner = Planner::new();
+        let path = planner.plan(&grid, start, goal).expect("corner-to-corner path exists");
+        eprintln!(
+            "astar/warehouse: {:.1} m path, {} cells, {} expanded",
+            path.length_m,
+            path.cells.len(),
+            path.expanded
+        );
+        group.bench_function("warehouse", |b| {
+            b.iter(|| planner.plan(black_box(&grid), black_box(start), black_box(goal)).map(|p| p.cost_m))
+        });
+    }
+    let grid = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).expect("radius is valid");
+    let p = warehouse::paper_poses();
+    let mut planner = Planner::new();
+    group.bench_function("paper_map", |b| {
+        b.iter(|| planner.plan(black_box(&grid), black_box(p.a), black_box(p.b)).map(|p| p.cost_m))
+    });
+    group.finish();
+}
+
+fn bench_inflate(c: &mut Criterion) {
+    let mut group = c.benchmark_group("map/inflate");
+    group.sample_size(10).measurement_time(Duration::from_secs(8));
+    let (name, map) = match shared_warehouse() {
+        Some(m) => ("warehouse", m),
+        None => ("paper_map", warehouse::paper_map()),
+    };
+    group.bench_function(name, |b| b.iter(|| black_box(&map).inflate(black_box(0.3)).map(|g| g.free_cells())));
+    group.finish();
+}
+
+fn bench_velocity(c: &mut Criterion) {
+    let grid = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).expect("radius is valid");
+    let p = warehouse::paper_poses();
+    let mut poses = astar::plan(&grid, p.a, p.b).expect("A to B").poses();
+    poses.extend(astar::plan(&grid, p.b, p.c).expect("B to C").poses());
+    let (lim, set) = (KinematicLimits::default(), VelocitySettings::default());
+    c.bench_function("velocity/paper_scenario", |b| {
+        b.iter(|| velocity::plan(black_box(&poses), &lim, &set).map(|t| t.duration()))
+    });
+}
+
+criterion_group!(benches, bench_astar, bench_inflate, bench_velocity);
 criterion_main!(benches);

@@ -19,6 +19,10 @@ enum Command {
     Nmpc(cmd::nmpc::Args),
     /// Solve one condensed QP given as JSON with the generated H = 20 solver.
     Qp(cmd::qp::Args),
+    /// Plan a trajectory on a map: A*, MPC smoothing with corridors, velocity planning.
+    Plan(cmd::plan::Args),
+    /// Smooth a given path by MPC (Algorithm 1), with or without a map.
+    Smooth(cmd::smooth::Args),
     /// Compare the RESO dynamic controller with the PID baseline (paper Section V).
     Dynamics(cmd::dynamics::Args),
 }
@@ -29,6 +33,8 @@ fn main() -> ExitCode {
         Some(Command::Nmpc(a)) => cmd::nmpc::run(a),
         Some(Command::Qp(a)) => cmd::qp::run(a),
         Some(Command::Dynamics(a)) => cmd::dynamics::run(a),
+        Some(Command::Plan(a)) => cmd::plan::run(a),
+        Some(Command::Smooth(a)) => cmd::smooth::run(a),
         None => cmd::default_run(),
     };
     match result {

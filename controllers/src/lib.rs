@@ -12,5 +12,6 @@ pub mod astar;
 pub mod dynamics;
 pub mod map;
 pub mod pid;
+pub mod tracking;
 pub mod velocity;
 pub mod warehouse;

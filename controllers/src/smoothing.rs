@@ -14,7 +14,7 @@
 use crate::map::InflatedGrid;
 use crate::solvers::{paper_input_set, realtime_admm_settings, UnicycleCorridorAdmm20, UnicycleFista20};
 use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
-use agv_runtime::solver::{FistaSettings, LtvQp, SetupError, SolveStatus};
+use agv_runtime::solver::{AdmmSettings, FistaSettings, LtvQp, SetupError, SolveStatus};
 
 /// Settings of Algorithm 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -267,7 +267,7 @@ pub fn smooth_free(path: &[[f64; 2]], settings: &SmoothingSettings) -> Result<Sm
     check_settings(settings)?;
     let (refs, dt) = path_reference(path, settings.v_c)?;
     let qp = UnicycleFista20::new(UnicycleFista20::default_weights(), &paper_input_set(H), FistaSettings { eps_abs: 1e-10, max_iter: 20_000, measure_time: false, ..FistaSettings::default() })?;
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter, step_tol: 1e-9, ..NmpcSettings::default() })?;
+    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter, step_tol: 1e-8, exact_hessian: true, ..NmpcSettings::default() })?;
     run_windows(&mut nmpc, &refs, &dt, settings, |_, _, _| Ok(()))
 }
 
@@ -295,8 +295,11 @@ pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &Smoothin
             None => return Ok(original()),
         }
     }
-    let qp = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &paper_input_set(H), realtime_admm_settings())?;
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter, step_tol: 1e-6, ..NmpcSettings::default() })?;
+    // On a map the path only has to be smooth and free, not IPOPT-exact: a few SQP iterations
+    // at moderate tolerances (the dense collision check below has the last word).
+    let admm = AdmmSettings { eps_abs: 1e-6, eps_rel: 1e-6, max_iter: 600, ..realtime_admm_settings() };
+    let qp = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &paper_input_set(H), admm)?;
+    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter.min(6), step_tol: 1e-5, exact_hessian: true, ..NmpcSettings::default() })?;
     let rows = [[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]; H];
     let mut bounds = [[f64::INFINITY; 4]; H];
     let out = run_windows(&mut nmpc, &refs, &dt, settings, |nm, k, hk| {

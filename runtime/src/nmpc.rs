@@ -26,13 +26,22 @@ pub struct NmpcSettings {
     pub mode: NmpcMode,
     /// SQP iteration cap. Default 20.
     pub max_sqp_iter: usize,
-    /// Stop when `||U_{k+1} - U_k||_inf <= step_tol`. Default 1e-9.
+    /// Stop when the full QP step `||U_qp - U_k||_inf <= step_tol`. Default 1e-9.
     pub step_tol: f64,
+    /// Backtracking on the nonlinear cost: the step `U_k + a (U_qp - U_k)`, `a = 1, 1/2, ...`,
+    /// is taken at the first `a` that lowers `J` (every such point is feasible: the input set
+    /// is convex). Default true.
+    pub line_search: bool,
+    /// Add the second-order terms of the model (`lambda' d2f`) to the Gauss-Newton Hessian:
+    /// Newton's quadratic convergence where Gauss-Newton crawls (large residuals at sharp
+    /// corners). Falls back to Gauss-Newton for an iteration whose Hessian cannot be used.
+    /// Default false.
+    pub exact_hessian: bool,
 }
 
 impl Default for NmpcSettings {
     fn default() -> Self {
-        Self { mode: NmpcMode::Sqp, max_sqp_iter: 20, step_tol: 1e-9 }
+        Self { mode: NmpcMode::Sqp, max_sqp_iter: 20, step_tol: 1e-9, line_search: true, exact_hessian: false }
     }
 }
 
@@ -78,6 +87,10 @@ pub struct Nmpc<S: LtvQp<3, 2>> {
     a: Vec<f64>,
     b: Vec<f64>,
     c: Vec<f64>,
+    extra: Vec<f64>,
+    lam: Vec<f64>,
+    u_cand: Vec<f64>,
+    z_cand: Vec<f64>,
     has_solution: bool,
 }
 
@@ -109,6 +122,10 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             a: vec![0.0; 9 * h],
             b: vec![0.0; 6 * h],
             c: vec![0.0; 3 * h],
+            extra: vec![0.0; 4 * h * h],
+            lam: vec![0.0; 3 * (h + 1)],
+            u_cand: vec![0.0; 2 * h],
+            z_cand: vec![0.0; 3 * (h + 1)],
             has_solution: false,
         })
     }
@@ -149,18 +166,16 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
     }
 
     fn rollout(&mut self, z0: &[f64; 3], dt: &[f64]) {
-        self.z[..3].copy_from_slice(z0);
-        for i in 0..self.h {
-            let zi = [self.z[3 * i], self.z[3 * i + 1], self.z[3 * i + 2]];
-            let ui = [self.u[2 * i], self.u[2 * i + 1]];
-            let zn = unicycle_step(&zi, &ui, dt[i]);
-            self.z[3 * (i + 1)..3 * (i + 2)].copy_from_slice(&zn);
-        }
+        rollout_into(z0, &self.u, dt, &mut self.z);
     }
 
     /// The nonlinear cost of the current inputs and rollout (weights and stage scales of the
     /// QP's condenser).
     fn cost(&self, refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>) -> f64 {
+        self.cost_of(&self.z, &self.u, refs, u_ref, u_prev)
+    }
+
+    fn cost_of(&self, z: &[f64], u: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>) -> f64 {
         let cd = self.qp.condenser();
         let w = cd.weights();
         let (qs, rs, ss) = cd.stage_scales();
@@ -168,24 +183,74 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
         let mut j = 0.0;
         for i in 1..=h {
             let m = if i == h { &w.qf } else { &w.q };
-            let e = [self.z[3 * i] - refs[3 * (i - 1)], self.z[3 * i + 1] - refs[3 * (i - 1) + 1], self.z[3 * i + 2] - refs[3 * (i - 1) + 2]];
+            let e = [z[3 * i] - refs[3 * (i - 1)], z[3 * i + 1] - refs[3 * (i - 1) + 1], z[3 * i + 2] - refs[3 * (i - 1) + 2]];
             j += qs[i - 1] * quad3(m, &e);
         }
         for i in 0..h {
-            let d = [self.u[2 * i] - u_ref[2 * i], self.u[2 * i + 1] - u_ref[2 * i + 1]];
+            let d = [u[2 * i] - u_ref[2 * i], u[2 * i + 1] - u_ref[2 * i + 1]];
             j += rs[i] * quad2(&w.r, &d);
         }
         for i in 0..h.saturating_sub(1) {
-            let d = [self.u[2 * i + 2] - self.u[2 * i], self.u[2 * i + 3] - self.u[2 * i + 1]];
+            let d = [u[2 * i + 2] - u[2 * i], u[2 * i + 3] - u[2 * i + 1]];
             j += ss[i] * quad2(&w.s, &d);
         }
         if w.rate_from_previous {
             if let Some(up) = u_prev {
-                let d = [self.u[0] - up[0], self.u[1] - up[1]];
+                let d = [u[0] - up[0], u[1] - up[1]];
                 j += quad2(&w.s, &d);
             }
         }
         j
+    }
+
+    /// The Hessian of `lambda' f` over the stacked inputs, into `self.extra`: at stage `i`,
+    /// with costate `lambda_{i+1} = dJ/dz_{i+1}` and `theta_i = theta_0 + sum_{j<i} dt_j w_j`
+    /// (linear in `U`, gradient `g_i`), `d2/dtheta2 = -dt v (lx cos + ly sin)` and
+    /// `d2/dtheta dv = dt (ly cos - lx sin)` give `a_i g_i g_i' + b_i (g_i e_v' + e_v g_i')`.
+    fn second_order_terms(&mut self, refs: &[f64], dt: &[f64]) {
+        let h = self.h;
+        let n = 2 * h;
+        let cd = self.qp.condenser();
+        let w = cd.weights();
+        let (qs, _, _) = cd.stage_scales();
+        // Costates of J (no factor 1/2): lambda_i = 2 Q_i e_i + A_i' lambda_{i+1}.
+        let mut lam = [0.0; 3];
+        for i in (1..=h).rev() {
+            let m = if i == h { &w.qf } else { &w.q };
+            let e = [self.z[3 * i] - refs[3 * (i - 1)], self.z[3 * i + 1] - refs[3 * (i - 1) + 1], self.z[3 * i + 2] - refs[3 * (i - 1) + 2]];
+            let mut next = [0.0; 3];
+            for r in 0..3 {
+                next[r] = 2.0 * qs[i - 1] * (m[r][0] * e[0] + m[r][1] * e[1] + m[r][2] * e[2]);
+            }
+            if i < h {
+                // A_i' lambda_{i+1}: A = I + [0 0 a02; 0 0 a12; 0 0 0].
+                let a = &self.a[9 * i..9 * i + 9];
+                next[0] += lam[0];
+                next[1] += lam[1];
+                next[2] += a[2] * lam[0] + a[5] * lam[1] + lam[2];
+            }
+            lam = next;
+            self.lam[3 * i..3 * i + 3].copy_from_slice(&lam);
+        }
+        self.extra.fill(0.0);
+        for i in 1..h {
+            // Stage i (theta_i depends on w_0..w_{i-1}); stage 0's theta is fixed.
+            let (th, v, t) = (self.z[3 * i + 2], self.u[2 * i], dt[i]);
+            let (s, c) = th.sin_cos();
+            let (lx, ly) = (self.lam[3 * (i + 1)], self.lam[3 * (i + 1) + 1]);
+            let a_i = -t * v * (lx * c + ly * s);
+            let b_i = t * (ly * c - lx * s);
+            let iv = 2 * i;
+            for j in 0..i {
+                let gj = dt[j];
+                let cj = 2 * j + 1;
+                for k in 0..i {
+                    self.extra[(2 * k + 1) * n + cj] += a_i * gj * dt[k];
+                }
+                self.extra[iv * n + cj] += b_i * gj;
+                self.extra[cj * n + iv] += b_i * gj;
+            }
+        }
     }
 
     /// Solves the NMPC for the initial pose `z0`, state references `refs` (`r_1..r_H`, 3H),
@@ -217,8 +282,10 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             NmpcMode::RealTimeIteration => 1,
         };
         let mut info = NmpcInfo { status: SolveStatus::MaxIterations, sqp_iterations: 0, qp_iterations: 0, objective: f64::NAN, step: f64::INFINITY };
+        let mut exact = self.settings.exact_hessian && self.settings.mode == NmpcMode::Sqp;
+        self.rollout(z0, dt);
+        let mut j_cur = self.cost(refs, u_ref, u_prev);
         for it in 0..max_it {
-            self.rollout(z0, dt);
             for i in 0..h {
                 let (th, v) = (self.z[3 * i + 2], self.u[2 * i]);
                 let (s, c) = th.sin_cos();
@@ -233,7 +300,15 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 self.c[3 * i + 1] = -t * v * th * c;
                 self.c[3 * i + 2] = 0.0;
             }
-            if self.qp.update_model(&self.a, &self.b, &self.c).is_err() {
+            let mut updated = false;
+            if exact {
+                self.second_order_terms(refs, dt);
+                updated = self.qp.update_model_with_hessian(&self.a, &self.b, &self.c, &self.extra).is_ok();
+                if !updated {
+                    exact = false;
+                }
+            }
+            if !updated && self.qp.update_model(&self.a, &self.b, &self.c).is_err() {
                 info.status = SolveStatus::NumericalError;
                 break;
             }
@@ -241,22 +316,54 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             info.sqp_iterations = it + 1;
             info.qp_iterations += qi.iterations;
             if matches!(qi.status, SolveStatus::NumericalError | SolveStatus::NotSetUp) {
+                if exact {
+                    exact = false;
+                    continue;
+                }
                 info.status = qi.status;
                 break;
             }
-            let sol = self.qp.solution();
-            let mut step = 0.0_f64;
-            for (u, s) in self.u.iter_mut().zip(sol) {
-                step = step.max((s - *u).abs());
-                *u = *s;
-            }
-            info.step = step;
             let qp_ok = qi.status == SolveStatus::Solved;
-            if self.settings.mode == NmpcMode::RealTimeIteration {
-                info.status = if qp_ok { SolveStatus::Solved } else { qi.status };
-                break;
+            let full: f64 = self.u.iter().zip(self.qp.solution()).fold(0.0, |m, (u, s)| m.max((s - u).abs()));
+            info.step = full;
+            if self.settings.mode == NmpcMode::RealTimeIteration || !self.settings.line_search {
+                self.u.copy_from_slice(self.qp.solution());
+                self.rollout(z0, dt);
+                j_cur = self.cost(refs, u_ref, u_prev);
+                if self.settings.mode == NmpcMode::RealTimeIteration {
+                    info.status = if qp_ok { SolveStatus::Solved } else { qi.status };
+                    break;
+                }
+            } else {
+                let mut alpha = 1.0;
+                let mut accepted = false;
+                for _ in 0..30 {
+                    for ((uc, u), s) in self.u_cand.iter_mut().zip(&self.u).zip(self.qp.solution()) {
+                        *uc = u + alpha * (s - u);
+                    }
+                    rollout_into(z0, &self.u_cand, dt, &mut self.z_cand);
+                    let jc = self.cost_of(&self.z_cand, &self.u_cand, refs, u_ref, u_prev);
+                    if jc <= j_cur {
+                        j_cur = jc;
+                        std::mem::swap(&mut self.u, &mut self.u_cand);
+                        std::mem::swap(&mut self.z, &mut self.z_cand);
+                        accepted = true;
+                        break;
+                    }
+                    alpha *= 0.5;
+                }
+                if !accepted {
+                    if exact {
+                        // The Newton model misled; retry this iterate with Gauss-Newton.
+                        exact = false;
+                        continue;
+                    }
+                    // No decrease along a descent direction: converged to rounding.
+                    info.status = if qp_ok { SolveStatus::Solved } else { qi.status };
+                    break;
+                }
             }
-            if step <= self.settings.step_tol && qp_ok {
+            if full <= self.settings.step_tol && qp_ok {
                 info.status = SolveStatus::Solved;
                 break;
             }
@@ -274,6 +381,15 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
         self.rollout(z0, dt);
         info.objective = self.cost(refs, u_ref, u_prev);
         info
+    }
+}
+
+fn rollout_into(z0: &[f64; 3], u: &[f64], dt: &[f64], z: &mut [f64]) {
+    z[..3].copy_from_slice(z0);
+    for i in 0..dt.len() {
+        let zi = [z[3 * i], z[3 * i + 1], z[3 * i + 2]];
+        let zn = unicycle_step(&zi, &[u[2 * i], u[2 * i + 1]], dt[i]);
+        z[3 * (i + 1)..3 * (i + 2)].copy_from_slice(&zn);
     }
 }
 
@@ -295,4 +411,64 @@ fn quad2(m: &[[f64; 2]; 2], e: &[f64; 2]) -> f64 {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::{FistaQp, FistaSettings, InputSet, Weights};
+
+    /// GN + second-order terms equals the finite-difference Hessian of the nonlinear cost.
+    #[test]
+    fn exact_hessian_matches_finite_differences() {
+        let h = 5;
+        let w = Weights::<3, 2>::diagonal([1.0, 1.0, 0.01], [0.5, 0.023], [0.1, 0.05]);
+        let set = InputSet::uniform(h, [-10.0, -10.0], [10.0, 10.0], &[], &[]);
+        let qp = FistaQp::<3, 2>::new(h, w, &set, FistaSettings::default()).unwrap();
+        let mut nm = Nmpc::new(qp, NmpcSettings { exact_hessian: true, ..NmpcSettings::default() }).unwrap();
+        let dt = vec![0.2, 0.15, 0.25, 0.2, 0.1];
+        let refs: Vec<f64> = (0..h).flat_map(|i| [0.3 * i as f64, 0.5 + 0.2 * i as f64, 1.0]).collect();
+        let u: Vec<f64> = (0..h).flat_map(|i| [0.3 + 0.05 * i as f64, 0.4 - 0.1 * i as f64]).collect();
+        let u_ref = vec![0.4, 0.0, 0.4, 0.0, 0.4, 0.0, 0.4, 0.0, 0.4, 0.0];
+        let z0 = [0.1, -0.2, 0.3];
+        nm.u.copy_from_slice(&u);
+        nm.rollout(&z0, &dt);
+        // Linearisation as in solve().
+        for i in 0..h {
+            let (th, v) = (nm.z[3 * i + 2], nm.u[2 * i]);
+            let (s, c) = th.sin_cos();
+            let t = dt[i];
+            nm.a[9 * i..9 * i + 9].copy_from_slice(&[1.0, 0.0, -t * v * s, 0.0, 1.0, t * v * c, 0.0, 0.0, 1.0]);
+            nm.b[6 * i..6 * i + 6].copy_from_slice(&[t * c, 0.0, t * s, 0.0, 0.0, t]);
+            nm.c[3 * i] = t * v * th * s;
+            nm.c[3 * i + 1] = -t * v * th * c;
+            nm.c[3 * i + 2] = 0.0;
+        }
+        nm.second_order_terms(&refs, &dt);
+        let (a, b, c, e) = (nm.a.clone(), nm.b.clone(), nm.c.clone(), nm.extra.clone());
+        nm.qp.update_model_with_hessian(&a, &b, &c, &e).unwrap();
+        let p = nm.qp.condenser().hessian().to_vec();
+        let n = 2 * h;
+        let cost = |uu: &[f64]| {
+            let mut z = vec![0.0; 3 * (h + 1)];
+            rollout_into(&z0, uu, &dt, &mut z);
+            nm.cost_of(&z, uu, &refs, &u_ref, None)
+        };
+        let eps = 1e-4;
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let mut up = u.clone();
+                let f = |di: f64, dj: f64, up: &mut Vec<f64>| {
+                    up.copy_from_slice(&u);
+                    up[i] += di;
+                    up[j] += dj;
+                    cost(up)
+                };
+                let hij = (f(eps, eps, &mut up) - f(eps, -eps, &mut up) - f(-eps, eps, &mut up) + f(-eps, -eps, &mut up)) / (4.0 * eps * eps);
+                worst = worst.max((hij - p[j * n + i]).abs());
+            }
+        }
+        assert!(worst < 1e-5, "exact Hessian differs from finite differences by {worst:e}");
+    }
 }

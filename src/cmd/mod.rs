@@ -1,7 +1,11 @@
 //! One module per subcommand.
 
+pub mod dynamics;
+pub mod json;
 pub mod nmpc;
+pub mod plan;
 pub mod qp;
+pub mod smooth;
 
 /// A failure of a subcommand, split by whose fault it is.
 #[derive(Debug, thiserror::Error)]

@@ -1,1 +1,28 @@
-//! The vehicle plant of `eq1`. Filled in by the dynamics work.
+//! The vehicle plant of `eq1` (std only):
+//!
+//! ```text
+//! x' = v cos(theta),  y' = v sin(theta),  theta' = omega,
+//! v' = (T_r + T_l) / (M r_w) - f_e / M,
+//! omega' = l_w (T_r - T_l) / (2 I r_w) - tau_e / I,
+//! ```
+//!
+//! with a payload that changes `M` and `I`, external force and torque (constant, viscous or a
+//! step), torque limits, wheel-speed limits `|v_L|, |v_R| <= v_max` (`equ:constraint`,
+//! `equ:constraint3`), an optional first-order DC-motor stage with voltage input, and seeded
+//! measurement noise on `v` and `omega`. Integrated by RK4 (1 kHz by default) between the
+//! samples of a zero-order-hold controller ([`Plant::advance`]).
+//!
+//! [`VehicleParams`] is the one source of the vehicle's physical parameters.
+
+mod integrate;
+mod motor;
+mod noise;
+mod vehicle;
+
+pub use integrate::rk4_step;
+pub use motor::MotorParams;
+pub use noise::GaussianNoise;
+pub use vehicle::{
+    Actuation, Disturbance, Measurement, NoiseSettings, ParamError, Payload, Plant, PlantSettings,
+    VehicleParams, VehicleState, WheelInput,
+};

@@ -199,6 +199,19 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         self.prepare()
     }
 
+    /// As `update_model`, with `extra` added to the condensed Hessian (see
+    /// [`Condenser::update_model_with_hessian`]).
+    ///
+    /// # Errors
+    /// [`SetupError`] for wrong sizes, non-finite data, or a Hessian that is not positive
+    /// definite enough to set up.
+    pub fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+        self.ready = false;
+        self.cond.update_model_with_hessian(a, b, c, extra)?;
+        self.raw_mode = false;
+        self.prepare()
+    }
+
     /// Loads a condensed QP directly (see [`super::FistaQp::load_qp`]); state rows are ignored.
     ///
     /// # Errors

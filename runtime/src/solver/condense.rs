@@ -157,6 +157,25 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
         Ok(())
     }
 
+    /// As [`Condenser::update_model`], then adds `extra` (column-major `n x n`, symmetric) to
+    /// the Hessian: the second-order terms of an exact-Hessian SQP.
+    ///
+    /// # Errors
+    /// [`SetupError`] for wrong sizes or non-finite data.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+        let n = self.n();
+        check_len("extra Hessian", extra, n * n)?;
+        check_finite("extra Hessian", extra)?;
+        self.update_model(a, b, c)?;
+        for (p, e) in self.p.iter_mut().zip(extra) {
+            *p += e;
+        }
+        Ok(())
+    }
+
     /// Whether a model has been loaded.
     pub fn has_model(&self) -> bool {
         self.model_set

@@ -20,6 +20,11 @@ pub trait LtvQp<const NX: usize, const NU: usize> {
     /// # Errors
     /// [`SetupError`] for wrong sizes or non-finite data.
     fn update_model(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<(), SetupError>;
+    /// As `update_model`, with `extra` (column-major `n x n`) added to the condensed Hessian.
+    ///
+    /// # Errors
+    /// [`SetupError`] for wrong sizes, non-finite data or a Hessian that cannot be set up.
+    fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError>;
     /// Solves for `x0`, `refs` (`r_1..r_H`), `u_ref` and the input applied last.
     fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, warm: WarmStart) -> SolveInfo;
     /// The stacked inputs of the last solve.
@@ -42,6 +47,9 @@ macro_rules! impl_ltv_qp {
             }
             fn update_model(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<(), SetupError> {
                 $t::update_model(self, a, b, c)
+            }
+            fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+                $t::update_model_with_hessian(self, a, b, c, extra)
             }
             fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, warm: WarmStart) -> SolveInfo {
                 $t::solve(self, x0, refs, u_ref, u_prev, warm)

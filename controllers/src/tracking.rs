@@ -1,0 +1,551 @@
+//! MPC trajectory tracking (`equ:MPC_new`, paper Section III.C) at 20 Hz on a timed reference.
+//!
+//! At time `t`, with the pose `z_c(t)` from localisation and `k` the index with
+//! `T*_k <= t < T*_{k+1}`, the controller solves
+//!
+//! ```text
+//! min  sum_{i=1..H} (r_{k+i} - z_i)' Q (r_{k+i} - z_i)
+//!    + sum_{i=0..H-1} (u^ref_{k+i} - u_i)' R (u^ref_{k+i} - u_i) + du_i' S du_i
+//! s.t. z_0 = z_c(t),  z_{i+1} = chi(z_i, u_i, dt_i),  u_i in U (equ:constraint_new)
+//! ```
+//!
+//! with the generated FISTA solver [`UnicycleFista20`] under the unicycle NMPC driver
+//! ([`Nmpc`]), `H = 20`, the paper's weights, and `du_0 = u_0 - u_prev` against the command
+//! applied last (`rate_from_previous`). Only `u_0` is applied, held until the next tick.
+//!
+//! # Step timing ([`StepTiming`])
+//! * [`StepTiming::Waypoints`] (the paper's): `r_{k+1..k+H}` are the trajectory's own samples,
+//!   `dt_0 = T*_{k+1} - t` (at least [`TrackingSettings::min_first_step_s`]) and
+//!   `dt_i = T*_{k+i+1} - T*_{k+i}`; past the end of the trajectory the last sample repeats with
+//!   steps of one tick.
+//! * [`StepTiming::Uniform`] (the default): `r_i = ref(t + i h)` sampled with
+//!   [`Trajectory::sample_at`], `dt_i = h`, the tick. Every stage then lasts as long as a
+//!   command is held, and the receding-horizon shift moves the plan by exactly one stage.
+//!   The paper's first step `T*_{k+1} - t` exists to align the prediction with the waypoint
+//!   grid; on the uniform grid the prediction is aligned with the ticks instead.
+//!
+//! In both, the input reference of stage `i` is the mean of the reference commands at the two
+//! ends of the stage: with the velocity planner's linear-in-time speeds that mean moves the
+//! model exactly from one reference point to the next. Reference headings are continuous
+//! (unwrapped); they are shifted by a multiple of `2 pi` so that the first lies within `pi` of
+//! the measured heading.
+//!
+//! # Warm start and fallback
+//! The last good plan, shifted to the current time: [`NmpcStart::Shifted`] when exactly one
+//! stage elapsed since a good solve, otherwise [`NmpcStart::Given`] with the plan shifted by the
+//! number of stages elapsed (the last stage repeated). A solve whose status is not
+//! [`SolveStatus::Solved`](agv_runtime::solver::SolveStatus) (its QP did not converge within
+//! the iteration cap, or a non-finite value) is not applied: the stage of the last good plan
+//! that covers `t` is applied instead and the command is flagged
+//! ([`TrackCommand::fallback`], counted in [`TrackingStats::fallbacks`]). Without any good
+//! plan the fallback is a stop. Budgets are iteration caps only (no time caps), so the same
+//! inputs give the same commands.
+//!
+//! Every command is finally projected onto the limit set ([`project_command`]), so it is
+//! finite and satisfies [`KinematicLimits`] whatever the solver returned.
+
+use crate::solvers::{paper_input_set, realtime_fista_settings, UnicycleFista20};
+use crate::velocity::{Trajectory, TrajectorySample};
+use agv_runtime::limits::KinematicLimits;
+use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcMode, NmpcSettings, NmpcStart};
+use agv_runtime::solver::{LtvQp, SetupError};
+
+/// Horizon of the tracking MPC (the paper's `H`).
+pub const HORIZON: usize = 20;
+
+/// How the prediction steps are timed; see the [module documentation](self).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepTiming {
+    /// The trajectory's samples, first step `T*_{k+1} - t` (`equ:state_transition_01`).
+    Waypoints,
+    /// Uniform steps of one tick, references interpolated.
+    Uniform,
+}
+
+/// Settings of [`TrackingMpc`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackingSettings {
+    /// Control period `h` (s). Default 0.05 (20 Hz).
+    pub tick_s: f64,
+    /// Step timing. Default [`StepTiming::Uniform`].
+    pub timing: StepTiming,
+    /// Floor of the first step `T*_{k+1} - t` with [`StepTiming::Waypoints`] (s). Default 1e-3.
+    pub min_first_step_s: f64,
+    /// NMPC settings. Default: real-time iteration (one Gauss-Newton QP per tick, warm started
+    /// by the shifted plan), with line search.
+    pub nmpc: NmpcSettings,
+    /// Kinematic limits (input set of the MPC and the last-guard projection). Default the
+    /// paper's.
+    pub limits: KinematicLimits,
+}
+
+impl Default for TrackingSettings {
+    fn default() -> Self {
+        Self {
+            tick_s: 0.05,
+            timing: StepTiming::Uniform,
+            min_first_step_s: 1e-3,
+            nmpc: NmpcSettings { mode: NmpcMode::RealTimeIteration, ..NmpcSettings::default() },
+            limits: KinematicLimits::default(),
+        }
+    }
+}
+
+/// Why a tracking controller could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum TrackingError {
+    /// A setting is out of range.
+    #[error("tracking setting {name} = {value} is invalid: {reason}")]
+    BadSetting {
+        /// Field.
+        name: &'static str,
+        /// Value.
+        value: f64,
+        /// What is allowed.
+        reason: &'static str,
+    },
+    /// The solver could not be set up (e.g. limits that leave no input).
+    #[error("tracking solver setup failed: {0}")]
+    Setup(#[from] SetupError),
+}
+
+impl TrackingSettings {
+    /// Checks the fields.
+    ///
+    /// # Errors
+    /// [`TrackingError::BadSetting`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), TrackingError> {
+        let bad = |name, value, reason| Err(TrackingError::BadSetting { name, value, reason });
+        if !(self.tick_s.is_finite() && self.tick_s > 0.0) {
+            return bad("tick_s", self.tick_s, "must be finite and > 0");
+        }
+        if !(self.min_first_step_s.is_finite() && self.min_first_step_s > 0.0) {
+            return bad("min_first_step_s", self.min_first_step_s, "must be finite and > 0");
+        }
+        let l = &self.limits;
+        if ![l.v_min, l.v_max, l.w_max, l.k_vw, l.v_lim].iter().all(|x| x.is_finite()) {
+            return bad("limits", f64::NAN, "must be finite");
+        }
+        if !(l.v_min <= 0.0 && l.v_max >= 0.0 && l.w_max >= 0.0 && l.k_vw >= 0.0 && l.v_lim >= 0.0) {
+            return bad("limits", l.v_min, "need v_min <= 0 <= v_max and w_max, k_vw, v_lim >= 0");
+        }
+        Ok(())
+    }
+}
+
+/// One command of a tracking controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrackCommand {
+    /// Linear velocity (m/s).
+    pub v: f64,
+    /// Angular velocity (rad/s).
+    pub w: f64,
+    /// The solve was not usable; the previous plan (or a stop) was applied.
+    pub fallback: bool,
+    /// The last-guard projection changed the command.
+    pub projected: bool,
+}
+
+/// A 20 Hz tracking controller, tick-driven: time and the measured pose in, a command out.
+pub trait Tracker {
+    /// The command at time `t` (s) for the measured pose `[x, y, theta]`.
+    fn tick(&mut self, t: f64, pose: &[f64; 3]) -> TrackCommand;
+    /// Forgets all state (plans, integrators, counters), keeping the reference.
+    fn reset(&mut self);
+    /// The reference being tracked.
+    fn trajectory(&self) -> &Trajectory;
+    /// Number of fallback commands since construction or reset.
+    fn fallbacks(&self) -> usize {
+        0
+    }
+}
+
+/// Counters of a [`TrackingMpc`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct TrackingStats {
+    /// Ticks run.
+    pub ticks: usize,
+    /// Ticks whose solve was not usable.
+    pub fallbacks: usize,
+    /// Ticks whose command the last guard changed.
+    pub projections: usize,
+    /// SQP iterations over all ticks.
+    pub sqp_iterations: usize,
+    /// QP (FISTA) iterations over all ticks.
+    pub qp_iterations: usize,
+    /// Most QP iterations in one tick.
+    pub max_qp_iterations: usize,
+}
+
+/// Projects `(v, w)` onto the limit set: the speed and turn-rate box, then, if the diamond
+/// `|v| + k_vw |w| <= v_lim` is broken, the Euclidean projection onto its edge (kept in the
+/// box). A non-finite input gives a stop (`v` = 0 clamped into the box, `w` = 0).
+///
+/// # Allocation
+/// None.
+pub fn project_command(limits: &KinematicLimits, v: f64, w: f64) -> [f64; 2] {
+    let l = limits;
+    if !(v.is_finite() && w.is_finite()) {
+        return [0.0f64.clamp(l.v_min.min(l.v_max), l.v_max), 0.0];
+    }
+    let v = v.clamp(l.v_min.min(l.v_max), l.v_max);
+    let w = w.clamp(-l.w_max, l.w_max);
+    let (sv, sw) = (v.signum(), w.signum());
+    let (mut p, mut q) = (v.abs(), w.abs());
+    if p + l.k_vw * q > l.v_lim {
+        let d = (p + l.k_vw * q - l.v_lim) / (1.0 + l.k_vw * l.k_vw);
+        p = (p - d).max(0.0);
+        q = (q - l.k_vw * d).max(0.0);
+        if p + l.k_vw * q > l.v_lim {
+            if l.k_vw > 0.0 {
+                q = ((l.v_lim - p) / l.k_vw).max(0.0);
+            }
+            if p + l.k_vw * q > l.v_lim {
+                p = l.v_lim.max(0.0);
+                q = 0.0;
+            }
+        }
+    }
+    [sv * p, sw * q]
+}
+
+/// The MPC tracking controller of `equ:MPC_new`; see the [module documentation](self).
+///
+/// # Allocation
+/// [`TrackingMpc::new`] allocates (the solver, a copy of the trajectory); [`Tracker::tick`]
+/// does not (checked by `tests/alloc_tracking.rs`).
+pub struct TrackingMpc {
+    nmpc: Nmpc<UnicycleFista20>,
+    trajectory: Trajectory,
+    settings: TrackingSettings,
+    // Current window: refs r_1..r_H (3H), input references (2H), steps (H).
+    refs: [f64; 3 * HORIZON],
+    u_ref: [f64; 2 * HORIZON],
+    dt: [f64; HORIZON],
+    // The last good plan: inputs (2H), its steps (H), when it was made and its index k.
+    plan: [f64; 2 * HORIZON],
+    plan_dt: [f64; HORIZON],
+    plan_t: f64,
+    plan_k: usize,
+    has_plan: bool,
+    last_good: bool,
+    warm: [f64; 2 * HORIZON],
+    u_prev: [f64; 2],
+    last_info: Option<NmpcInfo>,
+    stats: TrackingStats,
+}
+
+impl TrackingMpc {
+    /// A controller for `trajectory` with the paper's weights (`rate_from_previous` on), the
+    /// paper's input set of `settings.limits`, and [`realtime_fista_settings`].
+    ///
+    /// # Errors
+    /// [`TrackingError`] for bad settings or a solver that cannot be set up.
+    ///
+    /// # Allocation
+    /// Allocates the solver and a copy of the trajectory.
+    pub fn new(trajectory: &Trajectory, settings: TrackingSettings) -> Result<Self, TrackingError> {
+        settings.validate()?;
+        let mut w = UnicycleFista20::default_weights();
+        w.rate_from_previous = true;
+        let set = if settings.limits == KinematicLimits::default() {
+            paper_input_set(HORIZON)
+        } else {
+            agv_runtime::solver::InputSet::from_limits(HORIZON, &settings.limits)
+        };
+        let qp = UnicycleFista20::new(w, &set, realtime_fista_settings())?;
+        let nmpc = Nmpc::new(qp, settings.nmpc)?;
+        Ok(Self {
+            nmpc,
+            trajectory: trajectory.clone(),
+            settings,
+            refs: [0.0; 3 * HORIZON],
+            u_ref: [0.0; 2 * HORIZON],
+            dt: [0.0; HORIZON],
+            plan: [0.0; 2 * HORIZON],
+            plan_dt: [0.0; HORIZON],
+            plan_t: 0.0,
+            plan_k: 0,
+            has_plan: false,
+            last_good: false,
+            warm: [0.0; 2 * HORIZON],
+            u_prev: [0.0; 2],
+            last_info: None,
+            stats: TrackingStats::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &TrackingSettings {
+        &self.settings
+    }
+
+    /// Counters.
+    pub fn stats(&self) -> TrackingStats {
+        self.stats
+    }
+
+    /// What the last solve reported (`None` before the first tick or after a tick with bad
+    /// input).
+    pub fn last_info(&self) -> Option<NmpcInfo> {
+        self.last_info
+    }
+
+    /// The window of the last tick: references `r_1..r_H` (3H), input references (2H) and
+    /// steps (H).
+    pub fn window(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.refs, &self.u_ref, &self.dt)
+    }
+
+    /// The predicted states `z_0..z_H` of the last solve.
+    pub fn predicted_states(&self) -> &[f64] {
+        self.nmpc.states()
+    }
+
+    /// The last good plan `u_0..u_{H-1}`.
+    pub fn plan(&self) -> &[f64] {
+        &self.plan
+    }
+
+    fn mean_command(a: &TrajectorySample, b: &TrajectorySample) -> [f64; 2] {
+        [0.5 * (a.v_ref + b.v_ref), 0.5 * (a.w_ref + b.w_ref)]
+    }
+
+    /// Fills the window for time `t` and returns the index `k`.
+    fn fill_window(&mut self, t: f64, heading: f64) -> usize {
+        let tr = &self.trajectory;
+        let h = self.settings.tick_s;
+        let k = tr.index_at(t);
+        match self.settings.timing {
+            StepTiming::Uniform => {
+                let mut prev = tr.sample_at(t);
+                for i in 0..HORIZON {
+                    let r = tr.sample_at(t + h * (i + 1) as f64);
+                    self.refs[3 * i..3 * i + 3].copy_from_slice(&r.pose());
+                    self.u_ref[2 * i..2 * i + 2].copy_from_slice(&Self::mean_command(&prev, &r));
+                    self.dt[i] = h;
+                    prev = r;
+                }
+            }
+            StepTiming::Waypoints => {
+                let s = tr.samples();
+                let mut prev = tr.sample_at(t);
+                let mut prev_t = t;
+                for i in 0..HORIZON {
+                    let j = k + 1 + i;
+                    let (r, dt) = if j < s.len() && s[j].t > t {
+                        let dt = if i == 0 { (s[j].t - t).max(self.settings.min_first_step_s) } else { s[j].t - prev_t };
+                        (s[j], dt)
+                    } else {
+                        (*tr.last(), h)
+                    };
+                    self.refs[3 * i..3 * i + 3].copy_from_slice(&r.pose());
+                    self.u_ref[2 * i..2 * i + 2].copy_from_slice(&Self::mean_command(&prev, &r));
+                    self.dt[i] = dt;
+                    prev_t = r.t.max(prev_t);
+                    prev = r;
+                }
+            }
+        }
+        // Unwrap the reference headings relative to the measured heading.
+        let tau = std::f64::consts::TAU;
+        let offset = tau * ((heading - self.refs[2]) / tau).round();
+        if offset != 0.0 {
+            for i in 0..HORIZON {
+                self.refs[3 * i + 2] += offset;
+            }
+        }
+        k
+    }
+
+    /// Stages of the last good plan elapsed by time `t` (at least 0).
+    fn stages_elapsed(&self, t: f64, k: usize) -> usize {
+        match self.settings.timing {
+            StepTiming::Uniform => {
+                let n = ((t - self.plan_t) / self.settings.tick_s).round();
+                if n.is_finite() && n > 0.0 {
+                    (n as usize).min(HORIZON)
+                } else {
+                    0
+                }
+            }
+            StepTiming::Waypoints => {
+                // The plan's stage j covers [plan_t + sum_{i<j} dt_i, ... + dt_j).
+                let by_index = k.saturating_sub(self.plan_k);
+                let mut acc = self.plan_t;
+                let mut by_time = 0;
+                for d in &self.plan_dt {
+                    if acc + d > t + 1e-12 {
+                        break;
+                    }
+                    acc += d;
+                    by_time += 1;
+                }
+                by_index.max(by_time).min(HORIZON)
+            }
+        }
+    }
+
+    fn shifted_plan_into_warm(&mut self, shift: usize) {
+        let shift = shift.min(HORIZON - 1);
+        self.warm[..2 * (HORIZON - shift)].copy_from_slice(&self.plan[2 * shift..]);
+        let last = [self.plan[2 * HORIZON - 2], self.plan[2 * HORIZON - 1]];
+        for i in HORIZON - shift..HORIZON {
+            self.warm[2 * i..2 * i + 2].copy_from_slice(&last);
+        }
+    }
+
+    fn fallback_command(&self, t: f64, k: usize) -> [f64; 2] {
+        if !self.has_plan {
+            return [0.0, 0.0];
+        }
+        let j = if t.is_finite() { self.stages_elapsed(t, k).min(HORIZON - 1) } else { HORIZON - 1 };
+        [self.plan[2 * j], self.plan[2 * j + 1]]
+    }
+
+    fn finish(&mut self, u: [f64; 2], fallback: bool) -> TrackCommand {
+        let p = project_command(&self.settings.limits, u[0], u[1]);
+        let projected = !(u[0] == p[0] && u[1] == p[1]);
+        self.stats.projections += usize::from(projected);
+        self.stats.fallbacks += usize::from(fallback);
+        self.u_prev = p;
+        TrackCommand { v: p[0], w: p[1], fallback, projected }
+    }
+}
+
+impl Tracker for TrackingMpc {
+    /// One control tick; see the [module documentation](self).
+    ///
+    /// # Allocation
+    /// None.
+    fn tick(&mut self, t: f64, pose: &[f64; 3]) -> TrackCommand {
+        self.stats.ticks += 1;
+        if !(t.is_finite() && pose.iter().all(|x| x.is_finite())) {
+            self.last_info = None;
+            self.last_good = false;
+            let u = self.fallback_command(t, self.plan_k);
+            return self.finish(u, true);
+        }
+        let k = self.fill_window(t, pose[2]);
+        let shift = if self.has_plan { self.stages_elapsed(t, k) } else { 0 };
+        let start = if !self.has_plan {
+            NmpcStart::Reference
+        } else if shift == 1 && self.last_good {
+            NmpcStart::Shifted
+        } else {
+            self.shifted_plan_into_warm(shift);
+            NmpcStart::Given(&self.warm)
+        };
+        let u_prev = self.u_prev;
+        let info = self.nmpc.solve(pose, &self.refs, &self.u_ref, &self.dt, Some(&u_prev), start);
+        self.last_info = Some(info);
+        self.stats.sqp_iterations += info.sqp_iterations;
+        self.stats.qp_iterations += info.qp_iterations;
+        self.stats.max_qp_iterations = self.stats.max_qp_iterations.max(info.qp_iterations);
+        let u = self.nmpc.inputs();
+        let usable = info.status.is_usable() && info.objective.is_finite() && u.iter().all(|x| x.is_finite());
+        if usable {
+            self.plan.copy_from_slice(u);
+            self.plan_dt = self.dt;
+            self.plan_t = t;
+            self.plan_k = k;
+            self.has_plan = true;
+            self.last_good = true;
+            self.finish([u[0], u[1]], false)
+        } else {
+            self.last_good = false;
+            let u = self.fallback_command(t, k);
+            self.finish(u, true)
+        }
+    }
+
+    fn reset(&mut self) {
+        self.has_plan = false;
+        self.last_good = false;
+        self.u_prev = [0.0; 2];
+        self.last_info = None;
+        self.stats = TrackingStats::default();
+        self.nmpc.qp_mut().reset_warm_start();
+    }
+
+    fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    fn fallbacks(&self) -> usize {
+        self.stats.fallbacks
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use agv_runtime::nmpc::unicycle_step;
+
+    fn line_trajectory() -> Trajectory {
+        let lim = KinematicLimits::default();
+        let poses: Vec<[f64; 3]> = (0..61).map(|i| [0.05 * i as f64, 0.0, 0.0]).collect();
+        crate::velocity::plan(&poses, &lim, &crate::velocity::VelocitySettings::default()).unwrap()
+    }
+
+    #[test]
+    fn projection_lands_in_the_limit_set() {
+        let l = KinematicLimits::default();
+        for (v, w) in [(0.5, 0.5), (0.4, 0.3), (-1.0, -2.0), (0.2, -0.39), (f64::NAN, 0.1), (0.3, f64::INFINITY), (0.1, 0.1)] {
+            let [pv, pw] = project_command(&l, v, w);
+            assert!(l.contains(pv, pw, 1e-12), "({v}, {w}) -> ({pv}, {pw})");
+        }
+        assert_eq!(project_command(&l, 0.1, 0.1), [0.1, 0.1]);
+        // The diamond edge: (0.4, 0.3) -> nearest point of v + 0.8 w = 0.6 in the box.
+        let [pv, pw] = project_command(&l, 0.4, 0.3);
+        assert!((pv + 0.8 * pw - 0.6).abs() < 1e-12 && pv <= 0.4);
+    }
+
+    #[test]
+    fn tracks_a_line_from_an_offset_in_both_timings() {
+        let tr = line_trajectory();
+        for timing in [StepTiming::Uniform, StepTiming::Waypoints] {
+            let mut c = TrackingMpc::new(&tr, TrackingSettings { timing, ..TrackingSettings::default() }).unwrap();
+            let mut z = [0.0, 0.05, 0.0];
+            let mut t = 0.0;
+            let end = tr.duration() + 3.0;
+            while t < end {
+                let u = c.tick(t, &z);
+                assert!(KinematicLimits::default().contains(u.v, u.w, 1e-12));
+                for _ in 0..10 {
+                    z = unicycle_step(&z, &[u.v, u.w], 0.005);
+                }
+                t += 0.05;
+            }
+            let last = tr.last();
+            let e = (z[0] - last.x).hypot(z[1] - last.y);
+            assert!(e < 0.03, "{timing:?}: final error {e}");
+            assert_eq!(c.stats().fallbacks, 0, "{timing:?}");
+        }
+    }
+
+    #[test]
+    fn bad_pose_falls_back_and_stays_finite() {
+        let tr = line_trajectory();
+        let mut c = TrackingMpc::new(&tr, TrackingSettings::default()).unwrap();
+        let u = c.tick(0.0, &[f64::NAN, 0.0, 0.0]);
+        assert!(u.fallback && u.v == 0.0 && u.w == 0.0);
+        let _ = c.tick(0.05, &[0.0, 0.0, 0.0]);
+        let u = c.tick(0.10, &[0.0, f64::INFINITY, 0.0]);
+        assert!(u.fallback && u.v.is_finite() && u.w.is_finite());
+        assert_eq!(c.stats().fallbacks, 2);
+        assert!(matches!(
+            TrackingMpc::new(&tr, TrackingSettings { tick_s: 0.0, ..TrackingSettings::default() }),
+            Err(TrackingError::BadSetting { name: "tick_s", .. })
+        ));
+    }
+
+    #[test]
+    fn headings_are_unwrapped_towards_the_measured_heading() {
+        let tr = line_trajectory();
+        let mut c = TrackingMpc::new(&tr, TrackingSettings::default()).unwrap();
+        let _ = c.tick(1.0, &[0.1, 0.0, std::f64::consts::TAU]);
+        let (refs, _, _) = c.window();
+        assert!((refs[2] - std::f64::consts::TAU).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,378 @@
+//! The AGV's RESO dynamic controller: two channels (`eq18`-`eq21`) and the torque split
+//! (`eq22`), tick-driven, `no_std`, no allocation.
+
+use super::error::{check_finite, check_positive, ResoError};
+use super::reso::{ChannelSettings, ChannelStep, Discretisation, ResoChannel};
+
+/// How the derivative `r_dot` of the piecewise-constant command (`v_r`, `omega_r` of
+/// `eq20`/`eq21`, updated at the high-level rate) is formed at the low-level rate.
+///
+/// The command is a staircase, so its true derivative is a train of impulses that a sampled
+/// controller cannot apply; one has to choose.
+///
+/// * [`CommandDerivative::Zero`]: `r_dot = 0`. The feedback `K (eta - r)` alone then has to
+///   follow a ramp, which leaves a mean lag of `slope / |K|` (0.1 m/s for 0.5 m/s^2 at
+///   `K = -5`).
+/// * [`CommandDerivative::HeldSlope`] (default): `r_dot = (r_j - r_{j-1}) / T_cmd`, the slope
+///   of the last two commands, held until the next one. On a ramp this feeds the
+///   acceleration forward and the mean lag vanishes; what is left is the staircase itself.
+/// * [`CommandDerivative::Filtered`]: a dirty derivative `s / (tau s + 1)` of the staircase
+///   at the low-level rate, `tau = derivative_filter_s`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum CommandDerivative {
+    /// No feed-forward.
+    Zero,
+    /// Slope of the last two commands, held.
+    #[default]
+    HeldSlope,
+    /// First-order filtered difference.
+    Filtered,
+}
+
+/// Settings of [`ResoController`]. Defaults are the paper's (Section V): `eps = 0.01`,
+/// `L = 1`, `b0_v = b0_omega = 1`, `K_v = K_omega = -5`, `M_v = M_omega = 10`, 100 Hz low
+/// level under a 20 Hz command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResoSettings {
+    /// `eps` of `eq18`-`eq21` and of `sat_eps`. Must be > 0. Default 0.01.
+    pub eps: f64,
+    /// Observer gain `L`. Must be > 0. Default 1.
+    pub observer_gain: f64,
+    /// Nominal gain `b0_v` of the `v` channel. Must be > 0, and should bound the true
+    /// `1 / (M r_w)` from above (at 100 Hz the loop is unstable beyond about `2 b0`).
+    /// Default 1.
+    pub b0_v: f64,
+    /// Nominal gain `b0_omega` of the `omega` channel; same rules. Default 1.
+    pub b0_omega: f64,
+    /// `K_v` of `eq20`. Must be < 0. Default -5.
+    pub k_v: f64,
+    /// `K_omega` of `eq21`. Must be < 0. Default -5.
+    pub k_omega: f64,
+    /// Saturation bound `M_v` of `eq20` (units of `u_v`, N m). Must be > 0. Default 10.
+    pub m_v: f64,
+    /// Saturation bound `M_omega` of `eq21`. Must be > 0. Default 10.
+    pub m_omega: f64,
+    /// Low-level step `h` (s). Must be > 0. Default 0.01.
+    pub dt_s: f64,
+    /// Observer discretisation. Default [`Discretisation::Euler`].
+    pub discretisation: Discretisation,
+    /// Command derivative. Default [`CommandDerivative::HeldSlope`].
+    pub command_derivative: CommandDerivative,
+    /// Command period (s) used by [`CommandDerivative::HeldSlope`]. Must be > 0.
+    /// Default 0.05 (20 Hz).
+    pub command_period_s: f64,
+    /// Filter constant (s) of [`CommandDerivative::Filtered`]. Must be > 0. Default 0.05.
+    pub derivative_filter_s: f64,
+    /// Limit on each wheel's output after `eq22` (N m, or V when driving motors); the observer
+    /// is fed the input after this limit. Must be > 0; `f64::INFINITY` disables it.
+    /// Default infinity.
+    pub wheel_output_max: f64,
+    /// Consecutive non-finite samples of a channel for which its last output is held; after
+    /// that the channel outputs 0. Default 5 (50 ms, one command period).
+    pub max_held_ticks: u32,
+}
+
+impl Default for ResoSettings {
+    fn default() -> Self {
+        Self {
+            eps: 0.01,
+            observer_gain: 1.0,
+            b0_v: 1.0,
+            b0_omega: 1.0,
+            k_v: -5.0,
+            k_omega: -5.0,
+            m_v: 10.0,
+            m_omega: 10.0,
+            dt_s: 0.01,
+            discretisation: Discretisation::Euler,
+            command_derivative: CommandDerivative::HeldSlope,
+            command_period_s: 0.05,
+            derivative_filter_s: 0.05,
+            wheel_output_max: f64::INFINITY,
+            max_held_ticks: 5,
+        }
+    }
+}
+
+impl ResoSettings {
+    /// Check every field.
+    ///
+    /// # Errors
+    /// [`ResoError`] naming the first bad field (`eps`, `observer_gain`, `b0_v`, `b0_omega`,
+    /// `k_v`, `k_omega`, `m_v`, `m_omega`, `dt_s`, `command_period_s`,
+    /// `derivative_filter_s`, `wheel_output_max`).
+    pub fn validate(&self) -> Result<(), ResoError> {
+        check_positive("eps", self.eps)?;
+        check_positive("observer_gain", self.observer_gain)?;
+        check_positive("b0_v", self.b0_v)?;
+        check_positive("b0_omega", self.b0_omega)?;
+        for (name, k) in [("k_v", self.k_v), ("k_omega", self.k_omega)] {
+            check_finite(name, k)?;
+            if k >= 0.0 {
+                return Err(ResoError::OutOfRange {
+                    name,
+                    requirement: "< 0",
+                });
+            }
+        }
+        check_positive("m_v", self.m_v)?;
+        check_positive("m_omega", self.m_omega)?;
+        check_positive("dt_s", self.dt_s)?;
+        check_positive("command_period_s", self.command_period_s)?;
+        check_positive("derivative_filter_s", self.derivative_filter_s)?;
+        if self.wheel_output_max.is_nan() || self.wheel_output_max <= 0.0 {
+            return Err(ResoError::OutOfRange {
+                name: "wheel_output_max",
+                requirement: "> 0",
+            });
+        }
+        Ok(())
+    }
+
+    fn channel(&self, b0: f64, k: f64, m_u: f64) -> ChannelSettings {
+        ChannelSettings {
+            eps: self.eps,
+            observer_gain: self.observer_gain,
+            b0,
+            k,
+            m_u,
+            dt_s: self.dt_s,
+            discretisation: self.discretisation,
+        }
+    }
+}
+
+/// What the controller did with one channel's sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleStatus {
+    /// Finite measurement: the control law of `eq20`/`eq21`.
+    Nominal,
+    /// Non-finite measurement: the channel's previous output is held (what an actuator does
+    /// when a controller sample is skipped) and its observer runs open loop on the last
+    /// estimate. The next finite sample resumes normal control.
+    Held,
+    /// Non-finite for more than `max_held_ticks` samples in a row: the channel outputs 0
+    /// (the vehicle coasts on that channel) until a finite sample arrives.
+    Zeroed,
+}
+
+/// One step's output of [`ResoController`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ResoOutput {
+    /// Right wheel command `T_r` of `eq22` (N m; V when driving motors).
+    pub right: f64,
+    /// Left wheel command `T_l` of `eq22`.
+    pub left: f64,
+    /// Applied `u_v = T_r + T_l` (`eq16`), after the wheel limit.
+    pub u_v: f64,
+    /// Applied `u_omega = T_r - T_l`.
+    pub u_omega: f64,
+    /// Estimate of the total uncertainty `d_v` (`eq18`), m/s^2.
+    pub d_v_hat: f64,
+    /// Estimate of `d_omega` (`eq19`), rad/s^2.
+    pub d_omega_hat: f64,
+    /// Status of the `v` sample.
+    pub v_status: SampleStatus,
+    /// Status of the `omega` sample.
+    pub omega_status: SampleStatus,
+}
+
+impl ResoOutput {
+    /// True when both samples were finite.
+    pub fn is_nominal(&self) -> bool {
+        self.v_status == SampleStatus::Nominal && self.omega_status == SampleStatus::Nominal
+    }
+}
+
+/// The piecewise-constant command of one channel and its derivative.
+#[derive(Clone, Copy, Debug)]
+struct CommandShaper {
+    r: f64,
+    slope: f64,
+    filtered: f64,
+    has_command: bool,
+}
+
+impl CommandShaper {
+    const fn new() -> Self {
+        Self {
+            r: 0.0,
+            slope: 0.0,
+            filtered: 0.0,
+            has_command: false,
+        }
+    }
+
+    fn set(&mut self, r: f64, period_s: f64) {
+        if self.has_command {
+            self.slope = (r - self.r) / period_s;
+        } else {
+            self.filtered = r;
+            self.slope = 0.0;
+        }
+        self.r = r;
+        self.has_command = true;
+    }
+
+    /// `(r, r_dot)` for this tick; advances the derivative filter `tau f' = r - f` exactly
+    /// over one tick (`alpha = 1 - exp(-h / tau)`, `inv_tau = 1 / tau`).
+    #[inline]
+    fn sample(&mut self, mode: CommandDerivative, alpha: f64, inv_tau: f64) -> (f64, f64) {
+        let r_dot = match mode {
+            CommandDerivative::Zero => 0.0,
+            CommandDerivative::HeldSlope => self.slope,
+            CommandDerivative::Filtered => (self.r - self.filtered) * inv_tau,
+        };
+        self.filtered += alpha * (self.r - self.filtered);
+        (self.r, r_dot)
+    }
+}
+
+/// The RESO dynamic controller of the paper (`eq18`-`eq22`).
+///
+/// Tick-driven: call [`ResoController::set_command`] whenever the kinematic controller
+/// produces `(v_r, omega_r)` (20 Hz), and [`ResoController::step`] every low-level tick
+/// (100 Hz) with the measured `(v, omega)`. Until the first command the references are 0.
+///
+/// # Allocation
+/// None: the controller is a `Copy` value of a few hundred bytes.
+#[derive(Clone, Copy, Debug)]
+pub struct ResoController {
+    settings: ResoSettings,
+    v: ResoChannel,
+    omega: ResoChannel,
+    cmd_v: CommandShaper,
+    cmd_omega: CommandShaper,
+    /// Last applied `(u_v, u_omega)`.
+    last_u: [f64; 2],
+    /// Consecutive non-finite samples per channel.
+    bad_ticks: [u32; 2],
+    /// `1 - exp(-h / tau)` of the command filter.
+    filter_alpha: f64,
+    /// `1 / tau` of the command filter.
+    filter_inv_tau: f64,
+}
+
+impl ResoController {
+    /// A controller with validated settings.
+    ///
+    /// # Errors
+    /// As [`ResoSettings::validate`].
+    pub fn new(settings: ResoSettings) -> Result<Self, ResoError> {
+        settings.validate()?;
+        let s = &settings;
+        Ok(Self {
+            settings,
+            v: ResoChannel::new(s.channel(s.b0_v, s.k_v, s.m_v))?,
+            omega: ResoChannel::new(s.channel(s.b0_omega, s.k_omega, s.m_omega))?,
+            cmd_v: CommandShaper::new(),
+            cmd_omega: CommandShaper::new(),
+            last_u: [0.0; 2],
+            bad_ticks: [0; 2],
+            filter_alpha: 1.0 - libm::exp(-s.dt_s / s.derivative_filter_s),
+            filter_inv_tau: 1.0 / s.derivative_filter_s,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &ResoSettings {
+        &self.settings
+    }
+
+    /// A new command from the kinematic controller, held until the next one.
+    ///
+    /// # Errors
+    /// [`ResoError::NonFinite`] naming `v_r` or `omega_r`; the previous command is kept.
+    pub fn set_command(&mut self, v_r: f64, omega_r: f64) -> Result<(), ResoError> {
+        check_finite("v_r", v_r)?;
+        check_finite("omega_r", omega_r)?;
+        let period = self.settings.command_period_s;
+        self.cmd_v.set(v_r, period);
+        self.cmd_omega.set(omega_r, period);
+        Ok(())
+    }
+
+    /// One low-level tick with the measured linear velocity `v` (m/s) and angular velocity
+    /// `omega` (rad/s). A non-finite measurement is handled as [`SampleStatus`] describes.
+    ///
+    /// # Allocation
+    /// None.
+    #[inline]
+    pub fn step(&mut self, v: f64, omega: f64) -> ResoOutput {
+        let s = &self.settings;
+        let (mode, max_held, lim) = (s.command_derivative, s.max_held_ticks, s.wheel_output_max);
+        let (alpha, inv_tau) = (self.filter_alpha, self.filter_inv_tau);
+        let (rv, rv_dot) = self.cmd_v.sample(mode, alpha, inv_tau);
+        let (rw, rw_dot) = self.cmd_omega.sample(mode, alpha, inv_tau);
+
+        let (uv, v_status) = Self::channel_control(
+            &mut self.v,
+            &mut self.bad_ticks[0],
+            self.last_u[0],
+            max_held,
+            v,
+            rv,
+            rv_dot,
+        );
+        let (uw, omega_status) = Self::channel_control(
+            &mut self.omega,
+            &mut self.bad_ticks[1],
+            self.last_u[1],
+            max_held,
+            omega,
+            rw,
+            rw_dot,
+        );
+
+        // eq22, then the per-wheel limit; the observers see what is actually applied.
+        let right = (0.5 * (uv + uw)).clamp(-lim, lim);
+        let left = (0.5 * (uv - uw)).clamp(-lim, lim);
+        let u_v = right + left;
+        let u_omega = right - left;
+        for (ch, status, u) in [
+            (&mut self.v, v_status, u_v),
+            (&mut self.omega, omega_status, u_omega),
+        ] {
+            if status == SampleStatus::Nominal {
+                ch.observe(u);
+            } else {
+                ch.predict(u);
+            }
+        }
+        self.last_u = [u_v, u_omega];
+        ResoOutput {
+            right,
+            left,
+            u_v,
+            u_omega,
+            d_v_hat: self.v.xi_hat(),
+            d_omega_hat: self.omega.xi_hat(),
+            v_status,
+            omega_status,
+        }
+    }
+
+    #[inline]
+    fn channel_control(
+        ch: &mut ResoChannel,
+        bad_ticks: &mut u32,
+        last_u: f64,
+        max_held: u32,
+        eta: f64,
+        r: f64,
+        r_dot: f64,
+    ) -> (f64, SampleStatus) {
+        if eta.is_finite() {
+            *bad_ticks = 0;
+            let ChannelStep { u, .. } = ch.control(eta, r, r_dot);
+            (u, SampleStatus::Nominal)
+        } else {
+            *bad_ticks = bad_ticks.saturating_add(1);
+            if *bad_ticks <= max_held {
+                (last_u, SampleStatus::Held)
+            } else {
+                (0.0, SampleStatus::Zeroed)
+            }
+        }
+    }
+}

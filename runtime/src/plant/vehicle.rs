@@ -1,0 +1,604 @@
+//! The differential-drive vehicle of `eq1` with payload, external force and torque, wheel
+//! limits (`equ:constraint`, `equ:constraint3`), optional DC motors and measurement noise.
+
+use super::integrate::rk4_step;
+use super::motor::MotorParams;
+use super::noise::GaussianNoise;
+
+/// A plant parameter is unusable. Each variant names the parameter.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// NaN or infinite.
+    #[error("parameter `{name}` must be finite, got {value}")]
+    NonFinite {
+        /// Field name, e.g. `"mass_kg"`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// Zero or negative where a positive value is needed.
+    #[error("parameter `{name}` must be positive, got {value}")]
+    NonPositive {
+        /// Field name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// Negative where zero or more is needed.
+    #[error("parameter `{name}` must not be negative, got {value}")]
+    Negative {
+        /// Field name.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+}
+
+impl ParamError {
+    /// The parameter this error names.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ParamError::NonFinite { name, .. }
+            | ParamError::NonPositive { name, .. }
+            | ParamError::Negative { name, .. } => name,
+        }
+    }
+
+    pub(crate) fn finite(name: &'static str, value: f64) -> Result<(), Self> {
+        if value.is_finite() {
+            Ok(())
+        } else {
+            Err(ParamError::NonFinite { name, value })
+        }
+    }
+
+    pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), Self> {
+        Self::finite(name, value)?;
+        if value > 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::NonPositive { name, value })
+        }
+    }
+
+    pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), Self> {
+        Self::finite(name, value)?;
+        if value >= 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::Negative { name, value })
+        }
+    }
+}
+
+/// The vehicle's physical parameters: the one source the plant, the planners and the
+/// controllers read. Defaults describe a small warehouse AGV of 30 kg, so that the paper's
+/// 60 kg payload (Section V) is about double its weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleParams {
+    /// Mass of the empty vehicle `M_0` (kg). Default 30.
+    pub mass_kg: f64,
+    /// Yaw inertia of the empty vehicle about its centre `I_0` (kg m^2). Default 1.525, a
+    /// uniform 0.6 m x 0.5 m slab of 30 kg: `30 (0.6^2 + 0.5^2) / 12`.
+    pub inertia_kgm2: f64,
+    /// Deck length along the heading (m); a payload is a uniform slab over the deck. Default
+    /// 0.6.
+    pub deck_length_m: f64,
+    /// Deck width (m). Default 0.5.
+    pub deck_width_m: f64,
+    /// Wheel radius `r_w` (m). Default 0.1.
+    pub wheel_radius_m: f64,
+    /// Half the distance between the wheels `l_w` (m). Default 0.2.
+    pub half_track_m: f64,
+    /// Largest wheel speed `v_max` of `equ:constraint3` (m/s): `|v_L|, |v_R| <= v_max`.
+    /// Default 1.0.
+    pub wheel_speed_max_mps: f64,
+    /// Largest |torque| per wheel (N m). Default 12.
+    pub wheel_torque_max_nm: f64,
+    /// The wheel motors, used when the plant is driven by voltage. Default
+    /// [`MotorParams::default`].
+    pub motor: MotorParams,
+}
+
+impl Default for VehicleParams {
+    fn default() -> Self {
+        Self {
+            mass_kg: 30.0,
+            inertia_kgm2: 30.0 * (0.6 * 0.6 + 0.5 * 0.5) / 12.0,
+            deck_length_m: 0.6,
+            deck_width_m: 0.5,
+            wheel_radius_m: 0.1,
+            half_track_m: 0.2,
+            wheel_speed_max_mps: 1.0,
+            wheel_torque_max_nm: 12.0,
+            motor: MotorParams::default(),
+        }
+    }
+}
+
+impl VehicleParams {
+    /// Check every field: all finite and > 0.
+    ///
+    /// # Errors
+    /// [`ParamError`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        ParamError::positive("mass_kg", self.mass_kg)?;
+        ParamError::positive("inertia_kgm2", self.inertia_kgm2)?;
+        ParamError::positive("deck_length_m", self.deck_length_m)?;
+        ParamError::positive("deck_width_m", self.deck_width_m)?;
+        ParamError::positive("wheel_radius_m", self.wheel_radius_m)?;
+        ParamError::positive("half_track_m", self.half_track_m)?;
+        ParamError::positive("wheel_speed_max_mps", self.wheel_speed_max_mps)?;
+        ParamError::positive("wheel_torque_max_nm", self.wheel_torque_max_nm)?;
+        self.motor.validate()
+    }
+
+    /// Total mass `M` with `payload` (kg).
+    pub fn loaded_mass_kg(&self, payload: &Payload) -> f64 {
+        self.mass_kg + payload.mass_kg
+    }
+
+    /// Total yaw inertia `I` with `payload` (kg m^2): the payload is a uniform slab over the
+    /// deck, moved by its offset (parallel axes).
+    pub fn loaded_inertia_kgm2(&self, payload: &Payload) -> f64 {
+        let [dx, dy] = payload.offset_m;
+        let slab = (self.deck_length_m.powi(2) + self.deck_width_m.powi(2)) / 12.0;
+        self.inertia_kgm2 + payload.mass_kg * (slab + dx * dx + dy * dy)
+    }
+
+    /// Control gains of `eq17`: `(b_v, b_omega) = (1 / (M r_w), l_w / (2 I r_w))`.
+    pub fn gains(&self, payload: &Payload) -> (f64, f64) {
+        let m = self.loaded_mass_kg(payload);
+        let i = self.loaded_inertia_kgm2(payload);
+        (
+            1.0 / (m * self.wheel_radius_m),
+            self.half_track_m / (2.0 * i * self.wheel_radius_m),
+        )
+    }
+
+    /// Wheel speeds `(v_L, v_R)` of `(v, omega)`, inverting `equ:constraint`.
+    pub fn wheel_speeds(&self, v: f64, omega: f64) -> (f64, f64) {
+        (v - self.half_track_m * omega, v + self.half_track_m * omega)
+    }
+}
+
+/// A payload on the deck.
+///
+/// Its offset enters only through the inertia; the coupling terms that an off-centre mass
+/// adds to a differential drive are neglected, as in `eq1`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Payload {
+    /// Payload mass (kg), >= 0. Default 0.
+    pub mass_kg: f64,
+    /// Offset of its centre from the vehicle's centre, `[along heading, lateral]` (m).
+    /// Default `[0, 0]`.
+    pub offset_m: [f64; 2],
+}
+
+impl Payload {
+    /// Check the fields.
+    ///
+    /// # Errors
+    /// [`ParamError`] naming `payload.mass_kg` (negative or not finite) or
+    /// `payload.offset_m` (not finite).
+    pub fn validate(&self) -> Result<(), ParamError> {
+        ParamError::non_negative("payload.mass_kg", self.mass_kg)?;
+        ParamError::finite("payload.offset_m", self.offset_m[0])?;
+        ParamError::finite("payload.offset_m", self.offset_m[1])
+    }
+}
+
+/// External force `f_e` and torque `tau_e` of `eq1` (positive values decelerate).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Disturbance {
+    /// None.
+    #[default]
+    None,
+    /// Constant `f_e`, `tau_e`.
+    Constant {
+        /// `f_e` (N).
+        force_n: f64,
+        /// `tau_e` (N m).
+        torque_nm: f64,
+    },
+    /// Viscous friction `f_e = c_v v`, `tau_e = c_w omega`.
+    Viscous {
+        /// `c_v` (N s/m), >= 0.
+        force_n_per_mps: f64,
+        /// `c_w` (N m s/rad), >= 0.
+        torque_nm_per_radps: f64,
+    },
+    /// Zero before `at_s`, constant after.
+    Step {
+        /// Time of the step (s).
+        at_s: f64,
+        /// `f_e` after the step (N).
+        force_n: f64,
+        /// `tau_e` after the step (N m).
+        torque_nm: f64,
+    },
+}
+
+impl Disturbance {
+    /// `(f_e, tau_e)` at time `t_s` and velocities `(v, omega)`.
+    #[inline]
+    pub fn at(&self, t_s: f64, v: f64, omega: f64) -> (f64, f64) {
+        match *self {
+            Disturbance::None => (0.0, 0.0),
+            Disturbance::Constant { force_n, torque_nm } => (force_n, torque_nm),
+            Disturbance::Viscous {
+                force_n_per_mps,
+                torque_nm_per_radps,
+            } => (force_n_per_mps * v, torque_nm_per_radps * omega),
+            Disturbance::Step {
+                at_s,
+                force_n,
+                torque_nm,
+            } => {
+                if t_s >= at_s {
+                    (force_n, torque_nm)
+                } else {
+                    (0.0, 0.0)
+                }
+            }
+        }
+    }
+
+    /// Check the fields (finite; viscous coefficients >= 0).
+    ///
+    /// # Errors
+    /// [`ParamError`] naming the field, prefixed `disturbance.`.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        match *self {
+            Disturbance::None => Ok(()),
+            Disturbance::Constant { force_n, torque_nm } => {
+                ParamError::finite("disturbance.force_n", force_n)?;
+                ParamError::finite("disturbance.torque_nm", torque_nm)
+            }
+            Disturbance::Viscous {
+                force_n_per_mps,
+                torque_nm_per_radps,
+            } => {
+                ParamError::non_negative("disturbance.force_n_per_mps", force_n_per_mps)?;
+                ParamError::non_negative("disturbance.torque_nm_per_radps", torque_nm_per_radps)
+            }
+            Disturbance::Step {
+                at_s,
+                force_n,
+                torque_nm,
+            } => {
+                ParamError::finite("disturbance.at_s", at_s)?;
+                ParamError::finite("disturbance.force_n", force_n)?;
+                ParamError::finite("disturbance.torque_nm", torque_nm)
+            }
+        }
+    }
+}
+
+/// What the wheel inputs of [`Plant`] are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Actuation {
+    /// Wheel torques `T_r`, `T_l` (N m), as in `eq1`.
+    #[default]
+    Torque,
+    /// Motor voltages (V) through [`MotorParams`], as on the paper's experimental vehicle.
+    DcMotor,
+}
+
+/// Measurement noise on `v` and `omega` (Gaussian, seeded).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseSettings {
+    /// Standard deviation on `v` (m/s), >= 0. Default 0.
+    pub v_std_mps: f64,
+    /// Standard deviation on `omega` (rad/s), >= 0. Default 0.
+    pub omega_std_radps: f64,
+    /// Seed of the ChaCha8 generator. Default 0.
+    pub seed: u64,
+}
+
+impl Default for NoiseSettings {
+    fn default() -> Self {
+        Self {
+            v_std_mps: 0.0,
+            omega_std_radps: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+/// Everything [`Plant::new`] needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantSettings {
+    /// Vehicle parameters.
+    pub params: VehicleParams,
+    /// Payload. Default none.
+    pub payload: Payload,
+    /// External force and torque. Default none.
+    pub disturbance: Disturbance,
+    /// Input kind. Default [`Actuation::Torque`].
+    pub actuation: Actuation,
+    /// RK4 step (s), > 0. Default 0.001 (1 kHz).
+    pub dt_s: f64,
+    /// Measurement noise. Default none.
+    pub noise: NoiseSettings,
+}
+
+impl Default for PlantSettings {
+    fn default() -> Self {
+        Self {
+            params: VehicleParams::default(),
+            payload: Payload::default(),
+            disturbance: Disturbance::None,
+            actuation: Actuation::Torque,
+            dt_s: 0.001,
+            noise: NoiseSettings::default(),
+        }
+    }
+}
+
+impl PlantSettings {
+    /// Check every field.
+    ///
+    /// # Errors
+    /// [`ParamError`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.params.validate()?;
+        self.payload.validate()?;
+        self.disturbance.validate()?;
+        ParamError::positive("dt_s", self.dt_s)?;
+        ParamError::non_negative("noise.v_std_mps", self.noise.v_std_mps)?;
+        ParamError::non_negative("noise.omega_std_radps", self.noise.omega_std_radps)
+    }
+}
+
+/// State of the plant.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct VehicleState {
+    /// Position x (m).
+    pub x_m: f64,
+    /// Position y (m).
+    pub y_m: f64,
+    /// Heading theta (rad).
+    pub theta_rad: f64,
+    /// Linear velocity v (m/s).
+    pub v_mps: f64,
+    /// Angular velocity omega (rad/s).
+    pub omega_radps: f64,
+    /// Right motor current (A); stays 0 under [`Actuation::Torque`].
+    pub current_right_a: f64,
+    /// Left motor current (A).
+    pub current_left_a: f64,
+}
+
+impl VehicleState {
+    fn to_array(self) -> [f64; 7] {
+        [
+            self.x_m,
+            self.y_m,
+            self.theta_rad,
+            self.v_mps,
+            self.omega_radps,
+            self.current_right_a,
+            self.current_left_a,
+        ]
+    }
+
+    fn from_array(s: [f64; 7]) -> Self {
+        Self {
+            x_m: s[0],
+            y_m: s[1],
+            theta_rad: s[2],
+            v_mps: s[3],
+            omega_radps: s[4],
+            current_right_a: s[5],
+            current_left_a: s[6],
+        }
+    }
+}
+
+/// Wheel inputs: torques (N m) or voltages (V), by [`Actuation`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct WheelInput {
+    /// Right wheel.
+    pub right: f64,
+    /// Left wheel.
+    pub left: f64,
+}
+
+/// A noisy velocity measurement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Measured v (m/s).
+    pub v_mps: f64,
+    /// Measured omega (rad/s).
+    pub omega_radps: f64,
+}
+
+/// The simulated vehicle: `eq1` integrated by RK4.
+///
+/// Wheel torques are clamped to `wheel_torque_max_nm`; after each RK4 step the wheel speeds
+/// are projected onto `|v_L|, |v_R| <= wheel_speed_max_mps` (the drive cannot turn faster),
+/// which keeps `equ:constraint3` exactly.
+///
+/// # Allocation
+/// None after [`Plant::new`].
+#[derive(Clone, Debug)]
+pub struct Plant {
+    settings: PlantSettings,
+    mass_kg: f64,
+    inertia_kgm2: f64,
+    state: VehicleState,
+    time_s: f64,
+    noise: GaussianNoise,
+}
+
+impl Plant {
+    /// A plant at rest at the origin.
+    ///
+    /// # Errors
+    /// As [`PlantSettings::validate`].
+    pub fn new(settings: PlantSettings) -> Result<Self, ParamError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            mass_kg: settings.params.loaded_mass_kg(&settings.payload),
+            inertia_kgm2: settings.params.loaded_inertia_kgm2(&settings.payload),
+            state: VehicleState::default(),
+            time_s: 0.0,
+            noise: GaussianNoise::new(settings.noise.seed),
+        })
+    }
+
+    /// The settings (with the current payload and disturbance).
+    pub fn settings(&self) -> &PlantSettings {
+        &self.settings
+    }
+
+    /// The state.
+    pub fn state(&self) -> &VehicleState {
+        &self.state
+    }
+
+    /// Overwrite the state.
+    pub fn set_state(&mut self, state: VehicleState) {
+        self.state = state;
+    }
+
+    /// Simulated time (s).
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Change the payload (mass and inertia change at once).
+    ///
+    /// # Errors
+    /// As [`Payload::validate`]; the payload is unchanged then.
+    pub fn set_payload(&mut self, payload: Payload) -> Result<(), ParamError> {
+        payload.validate()?;
+        self.settings.payload = payload;
+        self.mass_kg = self.settings.params.loaded_mass_kg(&payload);
+        self.inertia_kgm2 = self.settings.params.loaded_inertia_kgm2(&payload);
+        Ok(())
+    }
+
+    /// Change the external disturbance.
+    ///
+    /// # Errors
+    /// As [`Disturbance::validate`].
+    pub fn set_disturbance(&mut self, disturbance: Disturbance) -> Result<(), ParamError> {
+        disturbance.validate()?;
+        self.settings.disturbance = disturbance;
+        Ok(())
+    }
+
+    /// Total mass `M` (kg).
+    pub fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+
+    /// Total yaw inertia `I` (kg m^2).
+    pub fn inertia_kgm2(&self) -> f64 {
+        self.inertia_kgm2
+    }
+
+    /// True control gains `(b_v, b_omega)` of `eq17` with the current payload.
+    pub fn gains(&self) -> (f64, f64) {
+        self.settings.params.gains(&self.settings.payload)
+    }
+
+    /// Wheel torques `(T_r, T_l)` (N m) that `input` produces at state `s`, after the limits.
+    #[inline]
+    fn torques(&self, input: WheelInput, s: &[f64; 7]) -> (f64, f64) {
+        let p = &self.settings.params;
+        let (tr, tl) = match self.settings.actuation {
+            Actuation::Torque => (input.right, input.left),
+            Actuation::DcMotor => (p.motor.torque(s[5]), p.motor.torque(s[6])),
+        };
+        let lim = p.wheel_torque_max_nm;
+        (tr.clamp(-lim, lim), tl.clamp(-lim, lim))
+    }
+
+    #[inline]
+    fn derivative(&self, t: f64, s: &[f64; 7], input: WheelInput) -> [f64; 7] {
+        let p = &self.settings.params;
+        let (theta, v, w) = (s[2], s[3], s[4]);
+        let (tr, tl) = self.torques(input, s);
+        let (fe, te) = self.settings.disturbance.at(t, v, w);
+        let rw = p.wheel_radius_m;
+        let v_dot = (tr + tl) / (self.mass_kg * rw) - fe / self.mass_kg;
+        let w_dot =
+            p.half_track_m * (tr - tl) / (2.0 * self.inertia_kgm2 * rw) - te / self.inertia_kgm2;
+        let (di_r, di_l) = match self.settings.actuation {
+            Actuation::Torque => (0.0, 0.0),
+            Actuation::DcMotor => {
+                let (vl, vr) = p.wheel_speeds(v, w);
+                (
+                    p.motor.current_rate(input.right, s[5], vr / rw),
+                    p.motor.current_rate(input.left, s[6], vl / rw),
+                )
+            }
+        };
+        [
+            v * libm::cos(theta),
+            v * libm::sin(theta),
+            w,
+            v_dot,
+            w_dot,
+            di_r,
+            di_l,
+        ]
+    }
+
+    /// `(v', omega')` at the current state and time under `input`.
+    pub fn acceleration(&self, input: WheelInput) -> (f64, f64) {
+        let d = self.derivative(self.time_s, &self.state.to_array(), input);
+        (d[3], d[4])
+    }
+
+    /// One RK4 step of length `dt_s` with `input` held, then the wheel-speed projection.
+    ///
+    /// # Allocation
+    /// None.
+    #[inline]
+    pub fn rk4_step(&mut self, input: WheelInput, dt_s: f64) {
+        let x = self.state.to_array();
+        let mut next = rk4_step(self.time_s, &x, dt_s, |t, s| self.derivative(t, s, input));
+        let p = &self.settings.params;
+        let vmax = p.wheel_speed_max_mps;
+        let (vl, vr) = p.wheel_speeds(next[3], next[4]);
+        if vl.abs() > vmax || vr.abs() > vmax {
+            let (vl, vr) = (vl.clamp(-vmax, vmax), vr.clamp(-vmax, vmax));
+            next[3] = 0.5 * (vl + vr);
+            next[4] = (vr - vl) / (2.0 * p.half_track_m);
+        }
+        self.state = VehicleState::from_array(next);
+        self.time_s += dt_s;
+    }
+
+    /// Advance by `duration_s` with `input` held (a zero-order hold), in RK4 steps of at most
+    /// `dt_s`.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn advance(&mut self, input: WheelInput, duration_s: f64) {
+        let n = libm::ceil(duration_s / self.settings.dt_s - 1e-9).max(1.0) as usize;
+        let h = duration_s / n as f64;
+        for _ in 0..n {
+            self.rk4_step(input, h);
+        }
+    }
+
+    /// A measurement of `(v, omega)` with the seeded noise.
+    pub fn measure(&mut self) -> Measurement {
+        let n = self.settings.noise;
+        let (zv, zw) = if n.v_std_mps > 0.0 || n.omega_std_radps > 0.0 {
+            (self.noise.sample(), self.noise.sample())
+        } else {
+            (0.0, 0.0)
+        };
+        Measurement {
+            v_mps: self.state.v_mps + n.v_std_mps * zv,
+            omega_radps: self.state.omega_radps + n.omega_std_radps * zw,
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! `agv smooth`: Algorithm 1 on a given path, with or without a map.
+
+use super::plan::load_map;
+use super::CliError;
+use agv_controllers::smoothing::{max_deviation, smooth_free, smooth_on_map, SmoothingSettings};
+use agv_controllers::velocity::{self, VelocitySettings};
+use agv_runtime::limits::KinematicLimits;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Smooth a path (x,y per line) by MPC (Algorithm 1) and time it.
+#[derive(clap::Args, Debug)]
+#[command(after_help = "Example:\n  agv smooth --path path.csv --out smoothed.csv\n  agv smooth --path path.csv --map ../shared/maps/depot.yaml --out smoothed.csv")]
+pub struct Args {
+    /// CSV with x,y per line (a header line is skipped).
+    #[arg(long)]
+    pub path: PathBuf,
+    /// Keep the path in free space of this map (corridor constraints); `builtin` for the
+    /// project's own map. Without it, Algorithm 1 alone.
+    #[arg(long)]
+    pub map: Option<String>,
+    /// Robot radius plus margin for the inflation (m), with --map.
+    #[arg(long, default_value_t = 0.3)]
+    pub radius: f64,
+    /// Reference speed v_c (m/s).
+    #[arg(long, default_value_t = 0.4)]
+    pub vc: f64,
+    /// Output CSV (t,x,y,theta,s,v_ref,w_ref).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Reads `x,y` lines; a first line that does not parse is taken as a header.
+///
+/// # Errors
+/// [`CliError::Input`] naming the line.
+pub fn read_path(path: &Path) -> Result<Vec<[f64; 2]>, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        let parts: Vec<&str> = line.split(',').collect();
+        let parsed: Result<Vec<f64>, _> = parts.iter().take(2).map(|x| x.trim().parse::<f64>()).collect();
+        match parsed {
+            Ok(v) if v.len() == 2 => {
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(CliError::Input(format!("{} line {}: non-finite value", path.display(), i + 1)));
+                }
+                out.push([v[0], v[1]]);
+            }
+            _ if i == 0 => continue,
+            _ => return Err(CliError::Input(format!("{} line {}: expected x,y, found {line:?}", path.display(), i + 1))),
+        }
+    }
+    if out.len() < 2 {
+        return Err(CliError::Input(format!("{}: needs at least 2 waypoints, found {}", path.display(), out.len())));
+    }
+    Ok(out)
+}
+
+/// Runs `agv smooth`.
+///
+/// # Errors
+/// [`CliError::Input`] for a bad path, map or setting.
+pub fn run(a: Args) -> Result<(), CliError> {
+    if !(a.vc.is_finite() && a.vc > 0.0 && a.vc <= KinematicLimits::default().v_max) {
+        return Err(CliError::Input(format!("--vc {} must lie in (0, {}]", a.vc, KinematicLimits::default().v_max)));
+    }
+    let path = read_path(&a.path)?;
+    let settings = SmoothingSettings { v_c: a.vc, ..SmoothingSettings::default() };
+    let t0 = Instant::now();
+    let (s, clearance) = match &a.map {
+        None => (smooth_free(&path, &settings).map_err(|e| CliError::Input(e.to_string()))?, None),
+        Some(m) => {
+            let grid = load_map(m)?.inflate(a.radius).map_err(|e| CliError::Input(format!("--radius: {e}")))?;
+            let s = smooth_on_map(&path, &grid, &settings).map_err(|e| CliError::Input(e.to_string()))?;
+            let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
+            let c = grid.check_polyline(&xy).min_clearance_m;
+            (s, Some(c))
+        }
+    };
+    let smoothing_time_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let traj = velocity::plan(&s.states, &KinematicLimits::default(), &VelocitySettings::default()).map_err(|e| CliError::Input(format!("velocity planning: {e}")))?;
+    let f = std::fs::File::create(&a.out).map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+    traj.write_csv(std::io::BufWriter::new(f)).map_err(|e| CliError::Internal(e.to_string()))?;
+    let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
+    let out = json!({
+        "status": s.status.as_str(),
+        "window_objectives": s.window_objectives,
+        "objective_sum": s.objective_sum(),
+        "smoothing_time_ms": smoothing_time_ms,
+        "max_deviation_m": max_deviation(&xy, &path),
+        "min_clearance_m": clearance,
+        "waypoints": s.states.len(),
+    });
+    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    Ok(())
+}

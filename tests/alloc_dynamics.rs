@@ -1,0 +1,77 @@
+//! No allocation in a RESO step, a PID step or a plant step: a counting global allocator,
+//! alone in this test binary.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use agv_controllers::pid::{PidSettings, VelocityPid};
+use agv_runtime::observer::{ResoController, ResoSettings};
+use agv_runtime::plant::{NoiseSettings, Plant, PlantSettings, WheelInput};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn reso_pid_and_plant_steps_do_not_allocate() {
+    let mut reso = ResoController::new(ResoSettings::default()).unwrap();
+    let s = PidSettings::default();
+    let mut pid = VelocityPid::new(s, s, 12.0).unwrap();
+    let mut plant = Plant::new(PlantSettings {
+        noise: NoiseSettings {
+            v_std_mps: 0.001,
+            omega_std_radps: 0.003,
+            seed: 1,
+        },
+        ..PlantSettings::default()
+    })
+    .unwrap();
+
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let mut acc = 0.0;
+    for k in 0..2000 {
+        if k % 5 == 0 {
+            reso.set_command(0.3, 0.1 * (k as f64 * 0.01).sin())
+                .unwrap();
+        }
+        let m = plant.measure();
+        let v = if k == 700 { f64::NAN } else { m.v_mps };
+        let out = reso.step(v, m.omega_radps);
+        let p = pid.step(0.3, 0.1, v, m.omega_radps);
+        acc += p.u_v;
+        plant.advance(
+            WheelInput {
+                right: out.right,
+                left: out.left,
+            },
+            0.01,
+        );
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert!(acc.is_finite());
+    assert_eq!(
+        after - before,
+        0,
+        "steps allocated {} times",
+        after - before
+    );
+}

@@ -1,0 +1,71 @@
+//! `agv dynamics`: the JSON it prints and its exit codes.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn agv(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_agv"))
+        .args(args)
+        .output()
+        .expect("agv runs")
+}
+
+fn keys(v: &Value) -> Vec<&str> {
+    let mut k: Vec<&str> = v
+        .as_object()
+        .expect("an object")
+        .keys()
+        .map(String::as_str)
+        .collect();
+    k.sort_unstable();
+    k
+}
+
+#[test]
+fn case_output_has_exactly_the_issues_keys() {
+    for case in ["1", "2"] {
+        let out = agv(&["dynamics", "--case", case]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(keys(&v), ["pid", "reso"]);
+        assert_eq!(keys(&v["reso"]), ["estimate_rmse", "omega", "v"]);
+        assert_eq!(keys(&v["pid"]), ["omega", "v"]);
+        for s in [
+            &v["reso"]["v"],
+            &v["reso"]["omega"],
+            &v["pid"]["v"],
+            &v["pid"]["omega"],
+        ] {
+            assert_eq!(keys(s), ["max", "rmse"]);
+            assert!(s["rmse"].as_f64().unwrap() > 0.0);
+            assert!(s["max"].as_f64().unwrap() >= s["rmse"].as_f64().unwrap());
+        }
+        assert_eq!(keys(&v["reso"]["estimate_rmse"]), ["d_omega", "d_v"]);
+    }
+}
+
+#[test]
+fn the_same_run_prints_the_same_figures() {
+    let a = agv(&["dynamics", "--case", "2", "--seed", "5"]);
+    let b = agv(&["dynamics", "--case", "2", "--seed", "5"]);
+    assert_eq!(a.stdout, b.stdout);
+}
+
+#[test]
+fn bad_arguments_exit_with_2() {
+    let out = agv(&["dynamics", "--case", "3"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--case"));
+    assert_eq!(agv(&["dynamics"]).status.code(), Some(2));
+    assert_eq!(
+        agv(&["dynamics", "--case", "1", "--observer", "rk9"])
+            .status
+            .code(),
+        Some(2)
+    );
+}

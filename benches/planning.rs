@@ -39,12 +39,16 @@ fn shared_warehouse() -> Option<OccupancyGrid> {
 
 fn bench_astar(c: &mut Criterion) {
     let mut group = c.benchmark_group("astar");
-    group.sample_size(20).measurement_time(Duration::from_secs(8));
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
     if let Some(map) = shared_warehouse() {
         let grid = map.inflate(0.3).expect("radius is valid");
         let (start, goal) = (Pose::new(-13.0, -23.0, 0.0), Pose::new(13.0, 23.0, 0.0));
         let mut planner = Planner::new();
-        let path = planner.plan(&grid, start, goal).expect("corner-to-corner path exists");
+        let path = planner
+            .plan(&grid, start, goal)
+            .expect("corner-to-corner path exists");
         eprintln!(
             "astar/warehouse: {:.1} m path, {} cells, {} expanded",
             path.length_m,
@@ -52,31 +56,51 @@ fn bench_astar(c: &mut Criterion) {
             path.expanded
         );
         group.bench_function("warehouse", |b| {
-            b.iter(|| planner.plan(black_box(&grid), black_box(start), black_box(goal)).map(|p| p.cost_m))
+            b.iter(|| {
+                planner
+                    .plan(black_box(&grid), black_box(start), black_box(goal))
+                    .map(|p| p.cost_m)
+            })
         });
     }
-    let grid = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).expect("radius is valid");
+    let grid = warehouse::paper_map()
+        .inflate(warehouse::PAPER_INFLATION_M)
+        .expect("radius is valid");
     let p = warehouse::paper_poses();
     let mut planner = Planner::new();
     group.bench_function("paper_map", |b| {
-        b.iter(|| planner.plan(black_box(&grid), black_box(p.a), black_box(p.b)).map(|p| p.cost_m))
+        b.iter(|| {
+            planner
+                .plan(black_box(&grid), black_box(p.a), black_box(p.b))
+                .map(|p| p.cost_m)
+        })
     });
     group.finish();
 }
 
 fn bench_inflate(c: &mut Criterion) {
     let mut group = c.benchmark_group("map/inflate");
-    group.sample_size(10).measurement_time(Duration::from_secs(8));
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8));
     let (name, map) = match shared_warehouse() {
         Some(m) => ("warehouse", m),
         None => ("paper_map", warehouse::paper_map()),
     };
-    group.bench_function(name, |b| b.iter(|| black_box(&map).inflate(black_box(0.3)).map(|g| g.free_cells())));
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            black_box(&map)
+                .inflate(black_box(0.3))
+                .map(|g| g.free_cells())
+        })
+    });
     group.finish();
 }
 
 fn bench_velocity(c: &mut Criterion) {
-    let grid = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).expect("radius is valid");
+    let grid = warehouse::paper_map()
+        .inflate(warehouse::PAPER_INFLATION_M)
+        .expect("radius is valid");
     let p = warehouse::paper_poses();
     let mut poses = astar::plan(&grid, p.a, p.b).expect("A to B").poses();
     poses.extend(astar::plan(&grid, p.b, p.c).expect("B to C").poses());

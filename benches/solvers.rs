@@ -137,7 +137,8 @@ fn warm_sequence(c: &mut Criterion) {
                     s.inner_mut().reset_warm_start();
                 }
                 let t = Instant::now();
-                black_box(s.inner_mut().solve_qp(if k == 0 { WarmStart::Given(&m.u_ref) } else { WarmStart::Shifted }));
+                let info = s.inner_mut().solve_qp(if k == 0 { WarmStart::Given(&m.u_ref) } else { WarmStart::Shifted });
+                let _ = black_box(info);
                 total += t.elapsed();
             }
             total

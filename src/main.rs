@@ -25,6 +25,8 @@ enum Command {
     Smooth(cmd::smooth::Args),
     /// Compare the RESO dynamic controller with the PID baseline (paper Section V).
     Dynamics(cmd::dynamics::Args),
+    /// Table I: MPC + PID, A* + MPC and MPC + MPC on the kinematic simulator (paper Section V.A).
+    Simulate(cmd::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
         Some(Command::Nmpc(a)) => cmd::nmpc::run(a),
         Some(Command::Qp(a)) => cmd::qp::run(a),
         Some(Command::Dynamics(a)) => cmd::dynamics::run(a),
+        Some(Command::Simulate(a)) => cmd::simulate::run(a),
         Some(Command::Plan(a)) => cmd::plan::run(a),
         Some(Command::Smooth(a)) => cmd::smooth::run(a),
         None => cmd::default_run(),

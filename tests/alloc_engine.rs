@@ -30,7 +30,10 @@ static GLOBAL: Counting = Counting;
 
 const H: usize = 20;
 
-fn model(k: usize) -> ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H]) {
+/// `(A, B, c)` of a slowly turning unicycle.
+type Model = ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H]);
+
+fn model(k: usize) -> Model {
     let mut a = [[[0.0; 3]; 3]; H];
     let mut b = [[[0.0; 2]; 3]; H];
     let mut c = [[0.0; 3]; H];

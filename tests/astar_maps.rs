@@ -24,7 +24,9 @@ const SHARED_INFLATION_M: f64 = 0.3;
 fn maps() -> Vec<(String, InflatedGrid)> {
     let mut out = vec![(
         "paper (built-in)".to_string(),
-        warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).unwrap(),
+        warehouse::paper_map()
+            .inflate(warehouse::PAPER_INFLATION_M)
+            .unwrap(),
     )];
     if let Some(dir) = shared_maps() {
         for name in ["warehouse", "depot", "tb3_sandbox"] {
@@ -44,13 +46,22 @@ fn random_pairs_give_collision_free_paths() {
         let t = std::time::Instant::now();
         let (mut total_len, mut min_clear, mut samples, mut expanded) = (0.0, f64::INFINITY, 0, 0);
         for (i, &(start, goal)) in pairs.iter().enumerate() {
-            let path = planner.plan(&grid, start, goal).unwrap_or_else(|e| panic!("{name} pair {i}: {e}"));
+            let path = planner
+                .plan(&grid, start, goal)
+                .unwrap_or_else(|e| panic!("{name} pair {i}: {e}"));
             let check = grid.check_polyline(&path.points);
-            assert!(check.is_collision_free(), "{name} pair {i}: {:?}", check.first_collision);
+            assert!(
+                check.is_collision_free(),
+                "{name} pair {i}: {:?}",
+                check.first_collision
+            );
             assert!(check.min_clearance_m > grid.radius_m(), "{name} pair {i}");
             // Never shorter than the straight line, never much longer than the octile cost.
             let straight = (goal.x - start.x).hypot(goal.y - start.y);
-            assert!(path.length_m >= straight - 1e-9 && path.length_m <= path.cost_m + 2.0 * grid.resolution_m());
+            assert!(
+                path.length_m >= straight - 1e-9
+                    && path.length_m <= path.cost_m + 2.0 * grid.resolution_m()
+            );
             total_len += path.length_m;
             min_clear = f64::min(min_clear, check.min_clearance_m);
             samples += check.samples;
@@ -67,7 +78,9 @@ fn random_pairs_give_collision_free_paths() {
 
 #[test]
 fn typed_errors_on_the_paper_map() {
-    let g = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).unwrap();
+    let g = warehouse::paper_map()
+        .inflate(warehouse::PAPER_INFLATION_M)
+        .unwrap();
     let ok = warehouse::paper_poses().a;
     let e = astar::plan(&g, Pose::new(-0.5, 1.0, 0.0), ok).unwrap_err();
     assert!(matches!(e, PlanError::StartOutsideMap { .. }), "{e}");
@@ -75,9 +88,15 @@ fn typed_errors_on_the_paper_map() {
     assert!(matches!(e, PlanError::GoalOutsideMap { .. }), "{e}");
     // Inside a shelf, and within the inflation radius of one.
     let e = astar::plan(&g, Pose::new(6.0, 2.2, 0.0), ok).unwrap_err();
-    assert!(matches!(e, PlanError::StartInObstacle { clearance_m, .. } if clearance_m == 0.0), "{e}");
+    assert!(
+        matches!(e, PlanError::StartInObstacle { clearance_m, .. } if clearance_m == 0.0),
+        "{e}"
+    );
     let e = astar::plan(&g, ok, Pose::new(6.0, 2.9, 0.0)).unwrap_err();
-    assert!(matches!(e, PlanError::GoalInObstacle { clearance_m, .. } if clearance_m > 0.0), "{e}");
+    assert!(
+        matches!(e, PlanError::GoalInObstacle { clearance_m, .. } if clearance_m > 0.0),
+        "{e}"
+    );
     // A free pocket walled in: unreachable.
     let mut m = warehouse::paper_map();
     m.fill_box(14.0, 10.0, 17.0, 10.2, OccupancyGrid::OCCUPIED);
@@ -85,13 +104,18 @@ fn typed_errors_on_the_paper_map() {
     m.fill_box(16.8, 10.0, 17.0, 11.9, OccupancyGrid::OCCUPIED);
     let g = m.inflate(0.1).unwrap();
     let e = astar::plan(&g, ok, Pose::new(15.5, 11.0, 0.0)).unwrap_err();
-    assert!(matches!(e, PlanError::Unreachable { expanded } if expanded > 1000), "{e}");
+    assert!(
+        matches!(e, PlanError::Unreachable { expanded } if expanded > 1000),
+        "{e}"
+    );
     println!("{e}");
 }
 
 #[test]
 fn paper_scenario_legs() {
-    let g = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).unwrap();
+    let g = warehouse::paper_map()
+        .inflate(warehouse::PAPER_INFLATION_M)
+        .unwrap();
     let p = warehouse::paper_poses();
     let ab = astar::plan(&g, p.a, p.b).unwrap();
     let bc = astar::plan(&g, p.b, p.c).unwrap();
@@ -100,8 +124,14 @@ fn paper_scenario_legs() {
         path.cells
             .windows(3)
             .filter(|w| {
-                let d1 = (w[1].col as i64 - w[0].col as i64, w[1].row as i64 - w[0].row as i64);
-                let d2 = (w[2].col as i64 - w[1].col as i64, w[2].row as i64 - w[1].row as i64);
+                let d1 = (
+                    w[1].col as i64 - w[0].col as i64,
+                    w[1].row as i64 - w[0].row as i64,
+                );
+                let d2 = (
+                    w[2].col as i64 - w[1].col as i64,
+                    w[2].row as i64 - w[1].row as i64,
+                );
                 d1 != d2
             })
             .count()

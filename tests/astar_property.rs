@@ -28,7 +28,9 @@ impl Ord for Entry {
 /// Textbook Dijkstra over the free cells (costs in cells), `None` when unreachable.
 fn dijkstra(g: &InflatedGrid, s: Cell, t: Cell) -> Option<f64> {
     let (w, h) = (g.width() as i64, g.height() as i64);
-    let free = |c: i64, r: i64| c >= 0 && r >= 0 && c < w && r < h && g.is_free(Cell::new(c as usize, r as usize));
+    let free = |c: i64, r: i64| {
+        c >= 0 && r >= 0 && c < w && r < h && g.is_free(Cell::new(c as usize, r as usize))
+    };
     let mut dist = vec![f64::INFINITY; (w * h) as usize];
     let idx = |c: Cell| c.row * w as usize + c.col;
     let mut heap = BinaryHeap::new();
@@ -52,7 +54,11 @@ fn dijkstra(g: &InflatedGrid, s: Cell, t: Cell) -> Option<f64> {
                     continue;
                 }
                 let j = ((r + dr) * w + c + dc) as usize;
-                let nd = d + if diagonal { std::f64::consts::SQRT_2 } else { 1.0 };
+                let nd = d + if diagonal {
+                    std::f64::consts::SQRT_2
+                } else {
+                    1.0
+                };
                 if nd < dist[j] {
                     dist[j] = nd;
                     heap.push(Entry(nd, j));
@@ -128,4 +134,51 @@ proptest! {
             Err(e) => prop_assert!(false, "unexpected error {e}"),
         }
     }
+}
+
+/// The generator covers both outcomes: over 300 seeded grids of the property's kind, count
+/// the cases with a path (compared to Dijkstra) and without.
+#[test]
+fn random_grids_cover_paths_and_unreachable_goals() {
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let (mut found, mut unreachable) = (0, 0);
+    for _ in 0..300 {
+        let (w, h) = (rng.random_range(2..48), rng.random_range(2..48));
+        let g = random_grid(
+            rng.random(),
+            w,
+            h,
+            rng.random_range(0.0..0.45),
+            [0.0, 1.0, 1.5][rng.random_range(0..3)],
+        );
+        let free: Vec<Cell> = (0..w * h)
+            .map(|i| g.grid().cell_of_index(i))
+            .filter(|&c| g.is_free(c))
+            .collect();
+        if free.is_empty() {
+            continue;
+        }
+        let (s, t) = (
+            free[rng.random_range(0..free.len())],
+            free[rng.random_range(0..free.len())],
+        );
+        let (ps, pt) = (g.grid().cell_center(s), g.grid().cell_center(t));
+        match (
+            astar::plan(
+                &g,
+                Pose::new(ps[0], ps[1], 0.0),
+                Pose::new(pt[0], pt[1], 0.0),
+            ),
+            dijkstra(&g, s, t),
+        ) {
+            (Ok(p), Some(d)) => {
+                assert!((p.cost_m / 0.1 - d).abs() <= 1e-9 * d.max(1.0));
+                found += 1;
+            }
+            (Err(PlanError::Unreachable { .. }), None) => unreachable += 1,
+            (a, b) => panic!("A* {a:?} vs Dijkstra {b:?}"),
+        }
+    }
+    println!("{found} grids with a path (costs equal), {unreachable} without");
+    assert!(found > 100 && unreachable > 20);
 }

@@ -26,7 +26,10 @@ fn tight_admm() -> AdmmSettings {
     AdmmSettings { eps_abs: 1e-11, eps_rel: 1e-11, max_iter: 400_000, ..AdmmSettings::default() }
 }
 
-fn arrays(p: &LtvProblem<3>) -> ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H], [[f64; 3]; H], [[f64; 2]; H]) {
+/// `(A, B, c, refs, u_ref)` as the generated API takes them.
+type Arrays = ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H], [[f64; 3]; H], [[f64; 2]; H]);
+
+fn arrays(p: &LtvProblem<3>) -> Arrays {
     let mut a = [[[0.0; 3]; 3]; H];
     let mut b = [[[0.0; 2]; 3]; H];
     let mut c = [[0.0; 3]; H];

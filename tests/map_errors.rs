@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use agv_controllers::map::{MapError, MapMode, MapMetadata, OccupancyGrid, PgmError};
+use agv_controllers::map::{MapError, MapMetadata, MapMode, OccupancyGrid, PgmError};
 
 struct Dir(PathBuf);
 
@@ -42,7 +42,10 @@ fn load_err(p: &PathBuf) -> MapError {
 #[test]
 fn good_p2_with_comments_negate_and_scale() {
     let d = Dir::new("good");
-    d.write("m.pgm", b"P2\n# a comment\n3 2\n# another\n255\n0 128 255\n255 0 100\n");
+    d.write(
+        "m.pgm",
+        b"P2\n# a comment\n3 2\n# another\n255\n0 128 255\n255 0 100\n",
+    );
     let g = OccupancyGrid::load(d.yaml("m.pgm", BODY)).unwrap();
     // Top image row is grid row 1: 0 -> occupied, 128 -> occ 0.498 unknown, 255 -> free.
     assert_eq!(&g.data()[3..6], &[100, -1, 0]);
@@ -104,17 +107,38 @@ fn bad_images() {
     d.write("m.pgm", b"P5\n# truncated\n4 4\n255\n\0\0\0\0\0");
     let e = load_err(&y);
     assert!(e.to_string().contains("truncated"));
-    assert_eq!(pgm_problem(e), PgmError::Truncated { expected: 16, found: 5 });
+    assert_eq!(
+        pgm_problem(e),
+        PgmError::Truncated {
+            expected: 16,
+            found: 5
+        }
+    );
     d.write("m.pgm", b"P5\n2 2\n255\n\0\0\0\0\0\0\0\0");
     let e = load_err(&y);
     assert!(e.to_string().contains("mis-sized"));
-    assert_eq!(pgm_problem(e), PgmError::TrailingData { expected: 4, extra: 4 });
+    assert_eq!(
+        pgm_problem(e),
+        PgmError::TrailingData {
+            expected: 4,
+            extra: 4
+        }
+    );
     d.write("m.pgm", b"P5\n2 2\n");
-    assert_eq!(pgm_problem(load_err(&y)), PgmError::HeaderTruncated { field: "maxval" });
+    assert_eq!(
+        pgm_problem(load_err(&y)),
+        PgmError::HeaderTruncated { field: "maxval" }
+    );
     d.write("m.pgm", b"P6\n1 1\n255\n\0\0\0");
-    assert!(matches!(pgm_problem(load_err(&y)), PgmError::BadMagic { .. }));
+    assert!(matches!(
+        pgm_problem(load_err(&y)),
+        PgmError::BadMagic { .. }
+    ));
     d.write("m.pgm", b"P2\n2 1\n9\n3 12\n");
-    assert!(matches!(pgm_problem(load_err(&y)), PgmError::SampleAboveMaxval { index: 1, .. }));
+    assert!(matches!(
+        pgm_problem(load_err(&y)),
+        PgmError::SampleAboveMaxval { index: 1, .. }
+    ));
     d.write("m.pgm", b"GIF89a...");
     assert!(matches!(load_err(&y), MapError::UnsupportedImage { .. }));
     d.write("m.pgm", b"\x89PNG\r\n\x1a\n\0\0\0\rIHDR");

@@ -17,12 +17,41 @@ fn shared_maps() -> Option<PathBuf> {
     }
 }
 
-/// (name, width, height, resolution, origin, free_thresh) as in shared/maps/README.md and the
-/// YAML files.
-const MAPS: [(&str, usize, usize, f64, [f64; 2], f64); 3] = [
-    ("warehouse", 1006, 1674, 0.03, [-15.1, -25.0], 0.1),
-    ("depot", 604, 307, 0.05, [0.0, 0.0], 0.25),
-    ("tb3_sandbox", 384, 384, 0.05, [-10.0, -10.0], 0.196),
+/// What shared/maps/README.md and the YAML files say of a map.
+struct Expected {
+    name: &'static str,
+    width: usize,
+    height: usize,
+    resolution: f64,
+    origin: [f64; 2],
+    free_thresh: f64,
+}
+
+const MAPS: [Expected; 3] = [
+    Expected {
+        name: "warehouse",
+        width: 1006,
+        height: 1674,
+        resolution: 0.03,
+        origin: [-15.1, -25.0],
+        free_thresh: 0.1,
+    },
+    Expected {
+        name: "depot",
+        width: 604,
+        height: 307,
+        resolution: 0.05,
+        origin: [0.0, 0.0],
+        free_thresh: 0.25,
+    },
+    Expected {
+        name: "tb3_sandbox",
+        width: 384,
+        height: 384,
+        resolution: 0.05,
+        origin: [-10.0, -10.0],
+        free_thresh: 0.196,
+    },
 ];
 
 /// A minimal independent P5 reader: (width, height, pixels top row first).
@@ -44,7 +73,12 @@ fn read_p5(path: &Path) -> (usize, usize, Vec<u8>) {
         while !b[pos].is_ascii_whitespace() {
             pos += 1;
         }
-        fields.push(std::str::from_utf8(&b[start..pos]).unwrap().parse::<usize>().unwrap());
+        fields.push(
+            std::str::from_utf8(&b[start..pos])
+                .unwrap()
+                .parse::<usize>()
+                .unwrap(),
+        );
     }
     let (w, h) = (fields[0], fields[1]);
     (w, h, b[pos + 1..pos + 1 + w * h].to_vec())
@@ -53,7 +87,15 @@ fn read_p5(path: &Path) -> (usize, usize, Vec<u8>) {
 #[test]
 fn shared_maps_load_by_nav2_rules() {
     let Some(dir) = shared_maps() else { return };
-    for (name, w, h, res, origin, free_thresh) in MAPS {
+    for Expected {
+        name,
+        width: w,
+        height: h,
+        resolution: res,
+        origin,
+        free_thresh,
+    } in MAPS
+    {
         let t = std::time::Instant::now();
         let g = OccupancyGrid::load(dir.join(format!("{name}.yaml"))).unwrap();
         let load = t.elapsed();
@@ -74,7 +116,11 @@ fn shared_maps_load_by_nav2_rules() {
                 } else {
                     -1
                 };
-                assert_eq!(g.value(Cell::new(x, h - 1 - y)), Some(want), "{name} pixel ({x}, {y})");
+                assert_eq!(
+                    g.value(Cell::new(x, h - 1 - y)),
+                    Some(want),
+                    "{name} pixel ({x}, {y})"
+                );
             }
         }
         let c = g.counts();
@@ -101,7 +147,10 @@ fn shared_maps_load_by_nav2_rules() {
 fn world_cell_transform_honours_origin() {
     let Some(dir) = shared_maps() else { return };
     let g = OccupancyGrid::load(dir.join("warehouse.yaml")).unwrap();
-    assert_eq!(g.world_to_cell(-15.1 + 0.001, -25.0 + 0.001), Some(Cell::new(0, 0)));
+    assert_eq!(
+        g.world_to_cell(-15.1 + 0.001, -25.0 + 0.001),
+        Some(Cell::new(0, 0))
+    );
     assert_eq!(g.world_to_cell(-15.1 - 0.001, -25.0 + 0.001), None);
     let c = g.cell_center(Cell::new(0, 0));
     assert!((c[0] - (-15.085)).abs() < 1e-12 && (c[1] - (-24.985)).abs() < 1e-12);
@@ -113,10 +162,13 @@ fn world_cell_transform_honours_origin() {
 #[test]
 fn inflation_matches_brute_force_and_shrinks_free_space() {
     let Some(dir) = shared_maps() else { return };
-    for (name, ..) in MAPS {
+    for Expected { name, .. } in MAPS {
         let g = OccupancyGrid::load(dir.join(format!("{name}.yaml"))).unwrap();
         let t = std::time::Instant::now();
-        let inflated: Vec<_> = [0.0, 0.3, 0.6].iter().map(|&r| g.inflate(r).unwrap()).collect();
+        let inflated: Vec<_> = [0.0, 0.3, 0.6]
+            .iter()
+            .map(|&r| g.inflate(r).unwrap())
+            .collect();
         println!(
             "{name}: free after inflation by 0 / 0.3 / 0.6 m: {:.4} / {:.4} / {:.4} ({:?} for three)",
             inflated[0].free_fraction(),
@@ -144,11 +196,17 @@ fn inflation_matches_brute_force_and_shrinks_free_space() {
     }
     let mut state = 12345u64;
     for _ in 0..300 {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         let i = (state >> 33) as usize % (g.width() * g.height());
         let cell = g.cell_of_index(i);
         let (cx, cy) = (cell.col as i64, cell.row as i64);
-        let d2 = sites.iter().map(|&(c, r)| (c - cx).pow(2) + (r - cy).pow(2)).min().unwrap();
+        let d2 = sites
+            .iter()
+            .map(|&(c, r)| (c - cx).pow(2) + (r - cy).pow(2))
+            .min()
+            .unwrap();
         let want = (d2 as f64).sqrt() * 0.05;
         assert!((inf.distance_m(cell) - want).abs() < 1e-12, "{cell:?}");
         assert_eq!(inf.is_blocked(cell), want <= 0.3 + 1e-12, "{cell:?}");

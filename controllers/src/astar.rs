@@ -128,7 +128,11 @@ struct RadixHeap {
 
 impl Default for RadixHeap {
     fn default() -> Self {
-        Self { last: 0, len: 0, buckets: (0..65).map(|_| Vec::new()).collect() }
+        Self {
+            last: 0,
+            len: 0,
+            buckets: (0..65).map(|_| Vec::new()).collect(),
+        }
     }
 }
 
@@ -201,11 +205,7 @@ struct Node {
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
-fn endpoint(
-    grid: &InflatedGrid,
-    pose: Pose,
-    which: &'static str,
-) -> Result<Cell, PlanError> {
+fn endpoint(grid: &InflatedGrid, pose: Pose, which: &'static str) -> Result<Cell, PlanError> {
     let start = which == "start";
     if !pose.is_finite() {
         return Err(PlanError::NonFinitePose { which });
@@ -239,7 +239,12 @@ impl Planner {
     /// [`PlanError::NonFinitePose`], [`PlanError::StartOutsideMap`],
     /// [`PlanError::GoalOutsideMap`], [`PlanError::StartInObstacle`],
     /// [`PlanError::GoalInObstacle`], [`PlanError::Unreachable`], checked in that order.
-    pub fn plan(&mut self, grid: &InflatedGrid, start: Pose, goal: Pose) -> Result<Path, PlanError> {
+    pub fn plan(
+        &mut self,
+        grid: &InflatedGrid,
+        start: Pose,
+        goal: Pose,
+    ) -> Result<Path, PlanError> {
         let s = endpoint(grid, start, "start")?;
         let t = endpoint(grid, goal, "goal")?;
         let (w, h) = (grid.width(), grid.height());
@@ -270,7 +275,12 @@ impl Planner {
             (dx.max(dy) - dx.min(dy), dx.min(dy))
         };
         let heuristic = |i: usize| octile((i % pw) as i64, (i / pw) as i64);
-        self.nodes[si] = Node { straight: 0, diagonal: 0, parent: u32::MAX, stamp: gen };
+        self.nodes[si] = Node {
+            straight: 0,
+            diagonal: 0,
+            parent: u32::MAX,
+            stamp: gen,
+        };
         let (ha, hb) = heuristic(si);
         self.open.push(value(ha, hb), si as u32);
         let mut expanded = 0usize;
@@ -307,7 +317,9 @@ impl Planner {
                 if blocked[j] {
                     continue;
                 }
-                if diag && (blocked[(i as isize + o1) as usize] || blocked[(i as isize + o2) as usize]) {
+                if diag
+                    && (blocked[(i as isize + o1) as usize] || blocked[(i as isize + o2) as usize])
+                {
                     continue; // no corner cutting
                 }
                 let (na, nb) = if diag {
@@ -318,7 +330,12 @@ impl Planner {
                 let ng = value(na, nb);
                 let old = self.nodes[j];
                 if old.stamp != gen || ng < value(old.straight, old.diagonal) {
-                    self.nodes[j] = Node { straight: na, diagonal: nb, parent: idx, stamp: gen };
+                    self.nodes[j] = Node {
+                        straight: na,
+                        diagonal: nb,
+                        parent: idx,
+                        stamp: gen,
+                    };
                     let (ha, hb) = octile(c + dc, r + dr);
                     self.open.push(value(na + ha, nb + hb), j as u32);
                 }
@@ -342,12 +359,19 @@ impl Planner {
         let mut points = Vec::with_capacity(cells.len());
         points.push(start.xy());
         if cells.len() > 2 {
-            points.extend(cells[1..cells.len() - 1].iter().map(|&c| map.cell_center(c)));
+            points.extend(
+                cells[1..cells.len() - 1]
+                    .iter()
+                    .map(|&c| map.cell_center(c)),
+            );
         }
         if goal.xy() != start.xy() {
             points.push(goal.xy());
         }
-        let length_m = points.windows(2).map(|p| (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1])).sum();
+        let length_m = points
+            .windows(2)
+            .map(|p| (p[1][0] - p[0][0]).hypot(p[1][1] - p[0][1]))
+            .sum();
         Ok(Path {
             points,
             cells,
@@ -378,7 +402,11 @@ pub fn largest_component(grid: &InflatedGrid) -> Vec<usize> {
     let (w, h) = (grid.width(), grid.height());
     let blocked = grid.blocked();
     let free = |c: isize, r: isize| {
-        c >= 0 && r >= 0 && (c as usize) < w && (r as usize) < h && !blocked[r as usize * w + c as usize]
+        c >= 0
+            && r >= 0
+            && (c as usize) < w
+            && (r as usize) < h
+            && !blocked[r as usize * w + c as usize]
     };
     let mut label = vec![u32::MAX; w * h];
     let mut best = (0usize, u32::MAX);
@@ -424,7 +452,12 @@ pub fn largest_component(grid: &InflatedGrid) -> Vec<usize> {
 /// (cell centres, headings uniform in `[-pi, pi)`), start and goal at least
 /// `min_separation_m` apart where possible (up to 100 draws per pair). The same seed gives the
 /// same pairs on every machine (SplitMix64). Empty when no cell is free.
-pub fn random_pairs(grid: &InflatedGrid, count: usize, seed: u64, min_separation_m: f64) -> Vec<(Pose, Pose)> {
+pub fn random_pairs(
+    grid: &InflatedGrid,
+    count: usize,
+    seed: u64,
+    min_separation_m: f64,
+) -> Vec<(Pose, Pose)> {
     let cells = largest_component(grid);
     if cells.is_empty() {
         return Vec::new();
@@ -479,7 +512,10 @@ mod tests {
                 };
             }
         }
-        OccupancyGrid::new(w, h, 1.0, Pose::default(), data).unwrap().inflate(0.0).unwrap()
+        OccupancyGrid::new(w, h, 1.0, Pose::default(), data)
+            .unwrap()
+            .inflate(0.0)
+            .unwrap()
     }
 
     #[test]
@@ -502,11 +538,23 @@ mod tests {
     fn typed_errors() {
         let g = grid(&["..#?", "...."]);
         let ok = Pose::new(0.5, 0.5, 0.0);
-        assert!(matches!(plan(&g, Pose::new(-1.0, 0.5, 0.0), ok), Err(PlanError::StartOutsideMap { .. })));
-        assert!(matches!(plan(&g, ok, Pose::new(0.5, 9.0, 0.0)), Err(PlanError::GoalOutsideMap { .. })));
-        assert!(matches!(plan(&g, Pose::new(2.5, 1.5, 0.0), ok), Err(PlanError::StartInObstacle { .. })));
+        assert!(matches!(
+            plan(&g, Pose::new(-1.0, 0.5, 0.0), ok),
+            Err(PlanError::StartOutsideMap { .. })
+        ));
+        assert!(matches!(
+            plan(&g, ok, Pose::new(0.5, 9.0, 0.0)),
+            Err(PlanError::GoalOutsideMap { .. })
+        ));
+        assert!(matches!(
+            plan(&g, Pose::new(2.5, 1.5, 0.0), ok),
+            Err(PlanError::StartInObstacle { .. })
+        ));
         // Unknown counts as occupied.
-        assert!(matches!(plan(&g, ok, Pose::new(3.5, 1.5, 0.0)), Err(PlanError::GoalInObstacle { .. })));
+        assert!(matches!(
+            plan(&g, ok, Pose::new(3.5, 1.5, 0.0)),
+            Err(PlanError::GoalInObstacle { .. })
+        ));
         assert!(matches!(
             plan(&g, Pose::new(f64::NAN, 0.5, 0.0), ok),
             Err(PlanError::NonFinitePose { which: "start" })

@@ -9,9 +9,12 @@
 pub mod smoothing;
 pub mod solvers;
 pub mod astar;
+pub mod baselines;
 pub mod dynamics;
+pub mod kinematic;
 pub mod map;
 pub mod pid;
+pub mod scenario;
 pub mod tracking;
 pub mod velocity;
 pub mod warehouse;

@@ -279,23 +279,54 @@ impl OccupancyGrid {
     ) -> Result<Self, MapError> {
         check_size(width, height)?;
         if data.len() != width * height {
-            return Err(MapError::DataLength { expected: width * height, found: data.len() });
+            return Err(MapError::DataLength {
+                expected: width * height,
+                found: data.len(),
+            });
         }
         if !(resolution_m.is_finite() && resolution_m > 0.0) {
-            return Err(MapError::InvalidResolution { value: resolution_m });
+            return Err(MapError::InvalidResolution {
+                value: resolution_m,
+            });
         }
         if !origin.is_finite() {
-            return Err(MapError::InvalidOrigin { x: origin.x, y: origin.y, yaw: origin.theta });
+            return Err(MapError::InvalidOrigin {
+                x: origin.x,
+                y: origin.y,
+                yaw: origin.theta,
+            });
         }
         let (sin_yaw, cos_yaw) = origin.theta.sin_cos();
-        Ok(Self { width, height, resolution_m, origin, cos_yaw, sin_yaw, data })
+        Ok(Self {
+            width,
+            height,
+            resolution_m,
+            origin,
+            cos_yaw,
+            sin_yaw,
+            data,
+        })
     }
 
     /// [`OccupancyGrid::new`] for arguments known valid (crate constants).
-    pub(crate) fn from_parts(width: usize, height: usize, resolution_m: f64, origin: Pose, data: Vec<i8>) -> Self {
+    pub(crate) fn from_parts(
+        width: usize,
+        height: usize,
+        resolution_m: f64,
+        origin: Pose,
+        data: Vec<i8>,
+    ) -> Self {
         debug_assert!(width * height == data.len() && resolution_m > 0.0 && origin.is_finite());
         let (sin_yaw, cos_yaw) = origin.theta.sin_cos();
-        Self { width, height, resolution_m, origin, cos_yaw, sin_yaw, data }
+        Self {
+            width,
+            height,
+            resolution_m,
+            origin,
+            cos_yaw,
+            sin_yaw,
+            data,
+        }
     }
 
     /// A grid with every cell set to `value`.
@@ -310,7 +341,13 @@ impl OccupancyGrid {
         value: i8,
     ) -> Result<Self, MapError> {
         check_size(width, height)?;
-        Self::new(width, height, resolution_m, origin, vec![value; width * height])
+        Self::new(
+            width,
+            height,
+            resolution_m,
+            origin,
+            vec![value; width * height],
+        )
     }
 
     /// Reads a ROS `map_server` YAML file and its image (PGM P2/P5 or PNG) by the Nav2 rules of
@@ -379,22 +416,29 @@ impl OccupancyGrid {
         let yaml_path = yaml_path.as_ref();
         let dir = yaml_path.parent().unwrap_or_else(|| Path::new(""));
         let image_path = dir.join(image_name);
-        std::fs::write(&image_path, self.to_pgm_bytes())
-            .map_err(|source| MapError::Io { path: image_path.clone(), source })?;
+        std::fs::write(&image_path, self.to_pgm_bytes()).map_err(|source| MapError::Io {
+            path: image_path.clone(),
+            source,
+        })?;
         let o = self.origin;
         let yaml = format!(
             "image: {image_name}\nmode: trinary\nresolution: {}\norigin: [{}, {}, {}]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
             self.resolution_m, o.x, o.y, o.theta
         );
-        std::fs::write(yaml_path, yaml)
-            .map_err(|source| MapError::Io { path: yaml_path.to_path_buf(), source })
+        std::fs::write(yaml_path, yaml).map_err(|source| MapError::Io {
+            path: yaml_path.to_path_buf(),
+            source,
+        })
     }
 
     /// The grid as a binary PGM (P5) in Nav2 `map_saver` trinary shades (see
     /// [`OccupancyGrid::save`]).
     pub fn to_pgm_bytes(&self) -> Vec<u8> {
-        let mut out = format!("P5\n# agv occupancy grid\n{} {}\n255\n", self.width, self.height)
-            .into_bytes();
+        let mut out = format!(
+            "P5\n# agv occupancy grid\n{} {}\n255\n",
+            self.width, self.height
+        )
+        .into_bytes();
         out.reserve(self.data.len());
         for y in 0..self.height {
             let row = self.height - 1 - y;
@@ -432,7 +476,10 @@ impl OccupancyGrid {
 
     /// Extent of the grid along its own axes (m): `[width * res, height * res]`.
     pub fn size_m(&self) -> [f64; 2] {
-        [self.width as f64 * self.resolution_m, self.height as f64 * self.resolution_m]
+        [
+            self.width as f64 * self.resolution_m,
+            self.height as f64 * self.resolution_m,
+        ]
     }
 
     /// All values, row-major, row 0 at the bottom.
@@ -567,16 +614,25 @@ impl OccupancyGrid {
 
 fn check_size(width: usize, height: usize) -> Result<(), MapError> {
     if width == 0 || height == 0 || width.checked_mul(height).is_none_or(|n| n > MAX_CELLS) {
-        return Err(MapError::InvalidSize { width, height, max: MAX_CELLS });
+        return Err(MapError::InvalidSize {
+            width,
+            height,
+            max: MAX_CELLS,
+        });
     }
     Ok(())
 }
 
 fn io_error(path: &Path, source: std::io::Error) -> MapError {
     if source.kind() == std::io::ErrorKind::NotFound {
-        MapError::MissingFile { path: path.to_path_buf() }
+        MapError::MissingFile {
+            path: path.to_path_buf(),
+        }
     } else {
-        MapError::Io { path: path.to_path_buf(), source }
+        MapError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }
 
@@ -602,7 +658,11 @@ mod tests {
             let g = grid(40, 30, yaw);
             for (c, r) in [(0, 0), (39, 29), (17, 5)] {
                 let p = g.cell_center(Cell::new(c, r));
-                assert_eq!(g.world_to_cell(p[0], p[1]), Some(Cell::new(c, r)), "yaw {yaw}");
+                assert_eq!(
+                    g.world_to_cell(p[0], p[1]),
+                    Some(Cell::new(c, r)),
+                    "yaw {yaw}"
+                );
             }
             let o = g.grid_to_world(-0.01, 0.5);
             assert_eq!(g.world_to_cell(o[0], o[1]), None);
@@ -623,7 +683,10 @@ mod tests {
         let o = Pose::default();
         assert!(matches!(
             OccupancyGrid::new(2, 2, 0.05, o, vec![0; 3]),
-            Err(MapError::DataLength { expected: 4, found: 3 })
+            Err(MapError::DataLength {
+                expected: 4,
+                found: 3
+            })
         ));
         assert!(matches!(
             OccupancyGrid::new(0, 2, 0.05, o, vec![]),
@@ -685,7 +748,8 @@ mod tests {
             enc.set_color(png::ColorType::Rgba);
             enc.set_depth(png::BitDepth::Eight);
             let mut w = enc.write_header().unwrap();
-            w.write_image_data(&[0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 0]).unwrap();
+            w.write_image_data(&[0, 0, 0, 255, 255, 255, 255, 255, 255, 255, 255, 0])
+                .unwrap();
         }
         std::fs::write(dir.join("m.png"), bytes).unwrap();
         let yaml = "image: m.png\nresolution: 0.1\norigin: [1, 2, 0]\nnegate: false\noccupied_thresh: 0.65\nfree_thresh: 0.2\n";

@@ -138,9 +138,10 @@ impl VelocitySettings {
                 return Err(VelocityError::InvalidSetting { field, value });
             }
         }
-        for (field, value) in
-            [("same_position_m", self.same_position_m), ("turn_tolerance_rad", self.turn_tolerance_rad)]
-        {
+        for (field, value) in [
+            ("same_position_m", self.same_position_m),
+            ("turn_tolerance_rad", self.turn_tolerance_rad),
+        ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(VelocityError::InvalidSetting { field, value });
             }
@@ -151,7 +152,10 @@ impl VelocitySettings {
 
 fn validate_limits(l: &KinematicLimits) -> Result<(), VelocityError> {
     let bad = |reason| Err(VelocityError::InvalidLimits { reason });
-    if ![l.v_min, l.v_max, l.w_max, l.k_vw, l.v_lim].iter().all(|v| v.is_finite()) {
+    if ![l.v_min, l.v_max, l.w_max, l.k_vw, l.v_lim]
+        .iter()
+        .all(|v| v.is_finite())
+    {
         return bad("all limits must be finite");
     }
     if !(l.v_max > 0.0 && l.w_max > 0.0 && l.v_lim > 0.0) {
@@ -224,7 +228,11 @@ impl Builder<'_> {
         }
         let l = self.limits;
         let alpha = self.settings.angular_accel_radps2;
-        let cap = if l.k_vw > 0.0 { l.w_max.min(l.v_lim / l.k_vw) } else { l.w_max };
+        let cap = if l.k_vw > 0.0 {
+            l.w_max.min(l.v_lim / l.k_vw)
+        } else {
+            l.w_max
+        };
         let (sign, mag) = (delta.signum(), delta.abs());
         let start = self.last();
         let peak = (alpha * mag).sqrt().min(cap);
@@ -338,7 +346,9 @@ impl Builder<'_> {
                 let mut changed = false;
                 for i in 0..n - 1 {
                     let d = s[i + 1] - s[i];
-                    let rate = (v[i + 1] * kappa[i + 1] - v[i] * kappa[i]).abs() * (v[i] + v[i + 1]) / (2.0 * d);
+                    let rate = (v[i + 1] * kappa[i + 1] - v[i] * kappa[i]).abs()
+                        * (v[i] + v[i + 1])
+                        / (2.0 * d);
                     if rate > alpha {
                         let c = 0.999 * (alpha / rate).sqrt();
                         v[i] *= c;
@@ -395,7 +405,8 @@ pub fn plan_with_report(
         return Err(VelocityError::NonFinitePose { index });
     }
     // Split into drive segments and turns.
-    let same = |a: &[f64; 3], b: &[f64; 3]| (b[0] - a[0]).hypot(b[1] - a[1]) <= settings.same_position_m;
+    let same =
+        |a: &[f64; 3], b: &[f64; 3]| (b[0] - a[0]).hypot(b[1] - a[1]) <= settings.same_position_m;
     let mut pieces = Vec::new();
     let mut drive = vec![poses[0]];
     for w in poses.windows(2) {
@@ -416,7 +427,13 @@ pub fn plan_with_report(
     let mut b = Builder {
         limits,
         settings,
-        samples: vec![TrajectorySample { t: 0.0, x: p0[0], y: p0[1], theta: p0[2], ..Default::default() }],
+        samples: vec![TrajectorySample {
+            t: 0.0,
+            x: p0[0],
+            y: p0[1],
+            theta: p0[2],
+            ..Default::default()
+        }],
         report: VelocityReport::default(),
     };
     let mut segment = 0;
@@ -433,7 +450,8 @@ pub fn plan_with_report(
         }
     }
     let mut report = b.report;
-    let tr = Trajectory::from_samples(b.samples).map_err(|_| VelocityError::FitFailed { segment })?;
+    let tr =
+        Trajectory::from_samples(b.samples).map_err(|_| VelocityError::FitFailed { segment })?;
     report.duration_s = tr.duration();
     report.length_m = tr.length_m();
     (report.max_accel_mps2, report.max_angular_accel_radps2) = tr.max_accelerations();
@@ -457,13 +475,22 @@ mod tests {
     use super::*;
 
     fn line(n: usize, step: f64, theta: f64) -> Vec<[f64; 3]> {
-        (0..n).map(|i| [i as f64 * step * theta.cos(), i as f64 * step * theta.sin(), theta]).collect()
+        (0..n)
+            .map(|i| {
+                [
+                    i as f64 * step * theta.cos(),
+                    i as f64 * step * theta.sin(),
+                    theta,
+                ]
+            })
+            .collect()
     }
 
     #[test]
     fn straight_line_reaches_box_speed_and_rests_at_ends() {
         let lim = KinematicLimits::default();
-        let (tr, rep) = plan_with_report(&line(101, 0.05, 0.3), &lim, &VelocitySettings::default()).unwrap();
+        let (tr, rep) =
+            plan_with_report(&line(101, 0.05, 0.3), &lim, &VelocitySettings::default()).unwrap();
         tr.check_limits(&lim, 1e-12).unwrap();
         let vmax = tr.samples().iter().map(|s| s.v_ref).fold(0.0, f64::max);
         assert!((vmax - 0.4).abs() < 1e-12, "{vmax}");
@@ -481,20 +508,37 @@ mod tests {
         let mut p = line(21, 0.05, 0.0);
         let end = p[20];
         p.push([end[0], end[1], std::f64::consts::PI]);
-        p.extend(line(21, 0.05, 0.0).iter().map(|q| [end[0] - q[0], 0.0, std::f64::consts::PI]).skip(1));
+        p.extend(
+            line(21, 0.05, 0.0)
+                .iter()
+                .map(|q| [end[0] - q[0], 0.0, std::f64::consts::PI])
+                .skip(1),
+        );
         let (tr, rep) = plan_with_report(&p, &lim, &VelocitySettings::default()).unwrap();
         assert_eq!((rep.drive_segments, rep.turns), (2, 1));
         tr.check_limits(&lim, 1e-12).unwrap();
         // During the turn v = 0 and the heading moves by pi.
-        let turn: Vec<_> = tr.samples().windows(2).filter(|w| w[1].s == w[0].s).collect();
+        let turn: Vec<_> = tr
+            .samples()
+            .windows(2)
+            .filter(|w| w[1].s == w[0].s)
+            .collect();
         assert!(!turn.is_empty() && turn.iter().all(|w| w[0].v_ref == 0.0 && w[1].v_ref == 0.0));
         assert!(turn.iter().any(|w| w[1].w_ref.abs() > 0.39));
         assert!(wrap(tr.last().theta - std::f64::consts::PI).abs() < 2e-3);
         let (_, aw) = tr.max_accelerations();
         assert!(aw <= 0.8 + 1e-9, "{aw}");
         // 0.4 rad/s peak: trapezoid 0.5 s ramps, pi rad in 0.5 + pi / 0.4 s.
-        let turn_time = tr.samples().windows(2).filter(|w| w[1].s == w[0].s).map(|w| w[1].t - w[0].t).sum::<f64>();
-        assert!((turn_time - (0.5 + std::f64::consts::PI / 0.4)).abs() < 1e-9, "{turn_time}");
+        let turn_time = tr
+            .samples()
+            .windows(2)
+            .filter(|w| w[1].s == w[0].s)
+            .map(|w| w[1].t - w[0].t)
+            .sum::<f64>();
+        assert!(
+            (turn_time - (0.5 + std::f64::consts::PI / 0.4)).abs() < 1e-9,
+            "{turn_time}"
+        );
     }
 
     #[test]
@@ -502,13 +546,25 @@ mod tests {
         let lim = KinematicLimits::default();
         let s = VelocitySettings::default();
         assert_eq!(plan(&[], &lim, &s), Err(VelocityError::Empty));
-        assert_eq!(plan(&[[0.0, f64::NAN, 0.0]], &lim, &s), Err(VelocityError::NonFinitePose { index: 0 }));
+        assert_eq!(
+            plan(&[[0.0, f64::NAN, 0.0]], &lim, &s),
+            Err(VelocityError::NonFinitePose { index: 0 })
+        );
         let bad = KinematicLimits { v_min: 0.1, ..lim };
-        assert!(matches!(plan(&line(3, 0.1, 0.0), &bad, &s), Err(VelocityError::InvalidLimits { .. })));
-        let bad = VelocitySettings { accel_mps2: f64::NAN, ..s };
+        assert!(matches!(
+            plan(&line(3, 0.1, 0.0), &bad, &s),
+            Err(VelocityError::InvalidLimits { .. })
+        ));
+        let bad = VelocitySettings {
+            accel_mps2: f64::NAN,
+            ..s
+        };
         assert!(matches!(
             plan(&line(3, 0.1, 0.0), &lim, &bad),
-            Err(VelocityError::InvalidSetting { field: "accel_mps2", .. })
+            Err(VelocityError::InvalidSetting {
+                field: "accel_mps2",
+                ..
+            })
         ));
         // One pose: one sample at rest.
         let tr = plan(&[[1.0, 2.0, 0.5]], &lim, &s).unwrap();
@@ -520,10 +576,20 @@ mod tests {
 
     #[test]
     fn wrap_is_in_range() {
-        for a in [-10.0, -std::f64::consts::PI, 0.0, 3.0, std::f64::consts::PI, 7.0] {
+        for a in [
+            -10.0,
+            -std::f64::consts::PI,
+            0.0,
+            3.0,
+            std::f64::consts::PI,
+            7.0,
+        ] {
             let r = wrap(a);
             assert!(r > -std::f64::consts::PI - 1e-15 && r <= std::f64::consts::PI + 1e-15);
-            assert!(((a - r) / std::f64::consts::TAU - ((a - r) / std::f64::consts::TAU).round()).abs() < 1e-12);
+            assert!(
+                ((a - r) / std::f64::consts::TAU - ((a - r) / std::f64::consts::TAU).round()).abs()
+                    < 1e-12
+            );
         }
     }
 }

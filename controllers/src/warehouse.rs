@@ -45,7 +45,12 @@ pub const PAPER_INFLATION_M: f64 = 0.4;
 /// pallets.
 pub fn paper_obstacles() -> Vec<[f64; 4]> {
     let (w, h, t) = (WIDTH_M, HEIGHT_M, 0.15);
-    let mut boxes = vec![[0.0, 0.0, w, t], [0.0, h - t, w, h], [0.0, 0.0, t, h], [w - t, 0.0, w, h]];
+    let mut boxes = vec![
+        [0.0, 0.0, w, t],
+        [0.0, h - t, w, h],
+        [0.0, 0.0, t, h],
+        [w - t, 0.0, w, h],
+    ];
     for (y0, y1) in [(1.8, 2.6), (4.2, 5.0), (6.6, 7.4), (9.0, 9.8)] {
         boxes.push([4.0, y0, 10.0, y1]);
         boxes.push([11.6, y0, 18.2, y1]);
@@ -57,8 +62,17 @@ pub fn paper_obstacles() -> Vec<[f64; 4]> {
 
 /// The paper map: see the [module documentation](self).
 pub fn paper_map() -> OccupancyGrid {
-    let (cols, rows) = ((WIDTH_M / RESOLUTION_M).round() as usize, (HEIGHT_M / RESOLUTION_M).round() as usize);
-    let mut grid = OccupancyGrid::from_parts(cols, rows, RESOLUTION_M, Pose::default(), vec![OccupancyGrid::FREE; cols * rows]);
+    let (cols, rows) = (
+        (WIDTH_M / RESOLUTION_M).round() as usize,
+        (HEIGHT_M / RESOLUTION_M).round() as usize,
+    );
+    let mut grid = OccupancyGrid::from_parts(
+        cols,
+        rows,
+        RESOLUTION_M,
+        Pose::default(),
+        vec![OccupancyGrid::FREE; cols * rows],
+    );
     for [x0, y0, x1, y1] in paper_obstacles() {
         grid.fill_box(x0, y0, x1, y1, OccupancyGrid::OCCUPIED);
     }
@@ -110,7 +124,11 @@ mod tests {
         }
         // The aisles keep a free band: the middle of aisle 3 is 0.8 m from the shelves.
         let c = g.world_to_cell(7.0, 5.8).unwrap();
-        assert!((inf.distance_m(c) - 0.825).abs() < 0.03, "{}", inf.distance_m(c));
+        assert!(
+            (inf.distance_m(c) - 0.825).abs() < 0.03,
+            "{}",
+            inf.distance_m(c)
+        );
         assert_eq!(g.counts().unknown, 0);
     }
 }

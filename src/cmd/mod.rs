@@ -1,10 +1,12 @@
 //! One module per subcommand.
 
+pub mod default_run;
 pub mod dynamics;
 pub mod json;
 pub mod nmpc;
 pub mod plan;
 pub mod qp;
+pub mod simulate;
 pub mod smooth;
 
 /// A failure of a subcommand, split by whose fault it is.
@@ -30,5 +32,5 @@ impl CliError {
 
 /// `agv` with no arguments: the embedded default scenario.
 pub fn default_run() -> Result<(), CliError> {
-    Err(CliError::Internal("the default scenario is not built yet".into()))
+    default_run::run(std::path::Path::new("out"))
 }

@@ -89,7 +89,11 @@ pub(crate) fn transform(width: usize, height: usize, site: &[bool]) -> Transform
     let mut line = Line::new(height);
     for x in 0..width {
         for y in 0..height {
-            line.f[y] = if site[y * width + x] { 0.0 } else { f64::INFINITY };
+            line.f[y] = if site[y * width + x] {
+                0.0
+            } else {
+                f64::INFINITY
+            };
         }
         line.run();
         for y in 0..height {

@@ -94,12 +94,18 @@ impl Raster {
         let s = &self.samples[i..i + self.channels];
         let m = self.maxval;
         let (color, alpha) = if self.has_alpha {
-            (&s[..self.channels - 1], Some(s[self.channels - 1] as f64 / m))
+            (
+                &s[..self.channels - 1],
+                Some(s[self.channels - 1] as f64 / m),
+            )
         } else {
             (s, None)
         };
         let sum: f64 = color.iter().map(|&c| c as f64).sum();
-        Pixel { shade: sum / color.len() as f64 / m, alpha }
+        Pixel {
+            shade: sum / color.len() as f64 / m,
+            alpha,
+        }
     }
 }
 
@@ -111,16 +117,25 @@ pub(crate) fn decode(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     } else if bytes.len() >= 2 && bytes[0] == b'P' && bytes[1].is_ascii_digit() {
         decode_pgm(bytes, path)
     } else {
-        Err(MapError::UnsupportedImage { path: path.to_path_buf() })
+        Err(MapError::UnsupportedImage {
+            path: path.to_path_buf(),
+        })
     }
 }
 
 fn size_error(width: usize, height: usize) -> MapError {
-    MapError::InvalidSize { width, height, max: MAX_CELLS }
+    MapError::InvalidSize {
+        width,
+        height,
+        max: MAX_CELLS,
+    }
 }
 
 fn decode_png(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
-    let png_err = |e: png::DecodingError| MapError::Png { path: path.to_path_buf(), message: e.to_string() };
+    let png_err = |e: png::DecodingError| MapError::Png {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
     let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::normalize_to_color8());
     let mut reader = decoder.read_info().map_err(png_err)?;
@@ -131,7 +146,9 @@ fn decode_png(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     if w == 0 || h == 0 || w.saturating_mul(h) > MAX_CELLS {
         return Err(size_error(w, h));
     }
-    let size = reader.output_buffer_size().ok_or_else(|| size_error(w, h))?;
+    let size = reader
+        .output_buffer_size()
+        .ok_or_else(|| size_error(w, h))?;
     let mut buf = vec![0u8; size];
     let info = reader.next_frame(&mut buf).map_err(png_err)?;
     let (channels, has_alpha) = match info.color_type {
@@ -151,7 +168,14 @@ fn decode_png(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     for row in buf.chunks(info.line_size).take(h) {
         samples.extend(row[..w * channels].iter().map(|&b| b as u16));
     }
-    Ok(Raster { width: w, height: h, channels, has_alpha, maxval: 255.0, samples })
+    Ok(Raster {
+        width: w,
+        height: h,
+        channels,
+        has_alpha,
+        maxval: 255.0,
+        samples,
+    })
 }
 
 struct Header<'a> {
@@ -190,17 +214,25 @@ impl Header<'_> {
     fn field(&mut self, field: &'static str) -> Result<u64, PgmError> {
         let tok = self.token().ok_or(PgmError::HeaderTruncated { field })?;
         let text = String::from_utf8_lossy(tok);
-        text.parse::<u64>().map_err(|_| PgmError::BadHeaderValue { field, found: text.into_owned() })
+        text.parse::<u64>().map_err(|_| PgmError::BadHeaderValue {
+            field,
+            found: text.into_owned(),
+        })
     }
 }
 
 fn decode_pgm(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
-    let wrap = |problem| MapError::Pgm { path: path.to_path_buf(), problem };
+    let wrap = |problem| MapError::Pgm {
+        path: path.to_path_buf(),
+        problem,
+    };
     let plain = match &bytes[..2] {
         b"P2" => true,
         b"P5" => false,
         other => {
-            return Err(wrap(PgmError::BadMagic { found: String::from_utf8_lossy(other).into() }))
+            return Err(wrap(PgmError::BadMagic {
+                found: String::from_utf8_lossy(other).into(),
+            }))
         }
     };
     let mut hdr = Header { bytes, pos: 2 };
@@ -210,7 +242,10 @@ fn decode_pgm(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     if maxval == 0 || maxval > 65535 {
         return Err(wrap(PgmError::BadMaxval { value: maxval }));
     }
-    let (w, h) = (usize::try_from(width).unwrap_or(usize::MAX), usize::try_from(height).unwrap_or(usize::MAX));
+    let (w, h) = (
+        usize::try_from(width).unwrap_or(usize::MAX),
+        usize::try_from(height).unwrap_or(usize::MAX),
+    );
     if w == 0 || h == 0 || w.saturating_mul(h) > MAX_CELLS {
         return Err(size_error(w, h));
     }
@@ -219,13 +254,25 @@ fn decode_pgm(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     let mut samples = Vec::with_capacity(n);
     if plain {
         for index in 0..n {
-            let tok = hdr.token().ok_or_else(|| wrap(PgmError::Truncated { expected: n, found: index }))?;
+            let tok = hdr.token().ok_or_else(|| {
+                wrap(PgmError::Truncated {
+                    expected: n,
+                    found: index,
+                })
+            })?;
             let text = String::from_utf8_lossy(tok);
-            let value: u32 = text
-                .parse()
-                .map_err(|_| wrap(PgmError::BadSample { index, found: text.clone().into_owned() }))?;
+            let value: u32 = text.parse().map_err(|_| {
+                wrap(PgmError::BadSample {
+                    index,
+                    found: text.clone().into_owned(),
+                })
+            })?;
             if value > maxval {
-                return Err(wrap(PgmError::SampleAboveMaxval { index, value, maxval }));
+                return Err(wrap(PgmError::SampleAboveMaxval {
+                    index,
+                    value,
+                    maxval,
+                }));
             }
             samples.push(value as u16);
         }
@@ -239,7 +286,10 @@ fn decode_pgm(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     } else {
         // Exactly one whitespace byte separates maxval from the raster.
         if hdr.pos >= bytes.len() {
-            return Err(wrap(PgmError::Truncated { expected: n, found: 0 }));
+            return Err(wrap(PgmError::Truncated {
+                expected: n,
+                found: 0,
+            }));
         }
         let data = &bytes[hdr.pos + 1..];
         let bps = if maxval < 256 { 1 } else { 2 };
@@ -259,12 +309,23 @@ fn decode_pgm(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
                 u16::from_be_bytes([data[2 * index], data[2 * index + 1]]) as u32
             };
             if value > maxval {
-                return Err(wrap(PgmError::SampleAboveMaxval { index, value, maxval }));
+                return Err(wrap(PgmError::SampleAboveMaxval {
+                    index,
+                    value,
+                    maxval,
+                }));
             }
             samples.push(value as u16);
         }
     }
-    Ok(Raster { width: w, height: h, channels: 1, has_alpha: false, maxval: maxval as f64, samples })
+    Ok(Raster {
+        width: w,
+        height: h,
+        channels: 1,
+        has_alpha: false,
+        maxval: maxval as f64,
+        samples,
+    })
 }
 
 #[cfg(test)]
@@ -302,23 +363,78 @@ mod tests {
 
     #[test]
     fn pgm_errors() {
-        assert!(matches!(problem(pgm(b"P6\n1 1\n255\n\0\0\0")), PgmError::BadMagic { .. }));
-        assert!(matches!(pgm(b"GIF89a"), Err(MapError::UnsupportedImage { .. })));
-        assert_eq!(problem(pgm(b"P5\n3")), PgmError::HeaderTruncated { field: "height" });
-        assert!(matches!(problem(pgm(b"P5\n3 x 255\n")), PgmError::BadHeaderValue { field: "height", .. }));
-        assert_eq!(problem(pgm(b"P5 1 1 0\n\0")), PgmError::BadMaxval { value: 0 });
-        assert_eq!(problem(pgm(b"P5 2 2 255\n\0\0\0")), PgmError::Truncated { expected: 4, found: 3 });
-        assert_eq!(problem(pgm(b"P5 2 1 255\n\0\0\0\0")), PgmError::TrailingData { expected: 2, extra: 2 });
+        assert!(matches!(
+            problem(pgm(b"P6\n1 1\n255\n\0\0\0")),
+            PgmError::BadMagic { .. }
+        ));
+        assert!(matches!(
+            pgm(b"GIF89a"),
+            Err(MapError::UnsupportedImage { .. })
+        ));
+        assert_eq!(
+            problem(pgm(b"P5\n3")),
+            PgmError::HeaderTruncated { field: "height" }
+        );
+        assert!(matches!(
+            problem(pgm(b"P5\n3 x 255\n")),
+            PgmError::BadHeaderValue {
+                field: "height",
+                ..
+            }
+        ));
+        assert_eq!(
+            problem(pgm(b"P5 1 1 0\n\0")),
+            PgmError::BadMaxval { value: 0 }
+        );
+        assert_eq!(
+            problem(pgm(b"P5 2 2 255\n\0\0\0")),
+            PgmError::Truncated {
+                expected: 4,
+                found: 3
+            }
+        );
+        assert_eq!(
+            problem(pgm(b"P5 2 1 255\n\0\0\0\0")),
+            PgmError::TrailingData {
+                expected: 2,
+                extra: 2
+            }
+        );
         assert!(pgm(b"P5 2 1 255\n\0\0\n").is_ok());
-        assert_eq!(problem(pgm(b"P2 2 1 9\n1")), PgmError::Truncated { expected: 2, found: 1 });
-        assert_eq!(problem(pgm(b"P2 1 1 9\n1 2")), PgmError::TrailingData { expected: 1, extra: 1 });
-        assert!(matches!(problem(pgm(b"P2 1 1 9\nz")), PgmError::BadSample { index: 0, .. }));
+        assert_eq!(
+            problem(pgm(b"P2 2 1 9\n1")),
+            PgmError::Truncated {
+                expected: 2,
+                found: 1
+            }
+        );
+        assert_eq!(
+            problem(pgm(b"P2 1 1 9\n1 2")),
+            PgmError::TrailingData {
+                expected: 1,
+                extra: 1
+            }
+        );
+        assert!(matches!(
+            problem(pgm(b"P2 1 1 9\nz")),
+            PgmError::BadSample { index: 0, .. }
+        ));
         assert_eq!(
             problem(pgm(b"P2 1 1 9\n10")),
-            PgmError::SampleAboveMaxval { index: 0, value: 10, maxval: 9 }
+            PgmError::SampleAboveMaxval {
+                index: 0,
+                value: 10,
+                maxval: 9
+            }
         );
-        assert!(matches!(pgm(b"P5 0 1 255\n"), Err(MapError::InvalidSize { .. })));
-        assert!(matches!(pgm(b"P5 99999999 99999999 255\n"), Err(MapError::InvalidSize { .. })));
+        assert!(matches!(
+            pgm(b"P5 0 1 255\n"),
+            Err(MapError::InvalidSize { .. })
+        ));
+        assert!(matches!(
+            pgm(b"P5 99999999 99999999 255\n"),
+            Err(MapError::InvalidSize { .. })
+        ));
     }
 
     fn encode_png(w: u32, h: u32, color: png::ColorType, data: &[u8]) -> Vec<u8> {

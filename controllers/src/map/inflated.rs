@@ -118,7 +118,16 @@ impl InflatedGrid {
                 free_cells += usize::from(!b);
             }
         }
-        Self { grid, radius_m, pw, dist2: t.dist2, nearest: t.nearest, blocked, padded_blocked, free_cells }
+        Self {
+            grid,
+            radius_m,
+            pw,
+            dist2: t.dist2,
+            nearest: t.nearest,
+            blocked,
+            padded_blocked,
+            free_cells,
+        }
     }
 
     /// The underlying map.
@@ -163,7 +172,9 @@ impl InflatedGrid {
 
     /// True when the world point lies in a free cell of the inflated grid.
     pub fn is_free_at(&self, x: f64, y: f64) -> bool {
-        self.grid.world_to_cell(x, y).is_some_and(|c| self.is_free(c))
+        self.grid
+            .world_to_cell(x, y)
+            .is_some_and(|c| self.is_free(c))
     }
 
     /// Number of free cells after inflation.
@@ -269,7 +280,11 @@ impl InflatedGrid {
             if !cell.is_some_and(|c| self.is_free(c)) {
                 out.blocked_samples += 1;
                 if out.first_collision.is_none() {
-                    out.first_collision = Some(Collision { segment, point: p, cell });
+                    out.first_collision = Some(Collision {
+                        segment,
+                        point: p,
+                        cell,
+                    });
                 }
             }
             let c = self.clearance_m(p[0], p[1]);
@@ -285,10 +300,18 @@ impl InflatedGrid {
                 for (i, seg) in points.windows(2).enumerate() {
                     let (a, b) = (seg[0].xy(), seg[1].xy());
                     let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-                    let n = if len.is_finite() { (len / step).ceil().max(1.0) as usize } else { 1 };
+                    let n = if len.is_finite() {
+                        (len / step).ceil().max(1.0) as usize
+                    } else {
+                        1
+                    };
                     for k in 0..n {
                         let t = k as f64 / n as f64;
-                        visit(i, [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])], &mut out);
+                        visit(
+                            i,
+                            [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])],
+                            &mut out,
+                        );
                     }
                 }
                 let last = points.len() - 1;
@@ -335,10 +358,12 @@ mod tests {
     fn clearance_matches_brute_force() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         for _ in 0..20 {
-            let mut g =
-                OccupancyGrid::filled(30, 20, 0.05, Pose::new(-0.3, 0.2, 0.4), 0).unwrap();
+            let mut g = OccupancyGrid::filled(30, 20, 0.05, Pose::new(-0.3, 0.2, 0.4), 0).unwrap();
             for _ in 0..12 {
-                g.set(Cell::new(rng.random_range(0..30), rng.random_range(0..20)), 100);
+                g.set(
+                    Cell::new(rng.random_range(0..30), rng.random_range(0..20)),
+                    100,
+                );
             }
             let inf = g.inflate(0.1).unwrap();
             // Sites: blocking cells and the padding ring, in padded grid coordinates.
@@ -379,7 +404,9 @@ mod tests {
         let check = g.check_polyline(&[[0.55, 0.25], [1.55, 0.25]]);
         assert!(check.is_collision_free());
         assert!((check.min_clearance_m - 0.3).abs() < 1e-9);
-        assert!(!g.check_polyline(&[[0.5, 0.5], [2.5, 0.5]]).is_collision_free());
+        assert!(!g
+            .check_polyline(&[[0.5, 0.5], [2.5, 0.5]])
+            .is_collision_free());
         assert!(!g.check_polyline(&[[f64::NAN, 0.5]]).is_collision_free());
         assert!(g.check_polyline::<[f64; 2]>(&[]).is_collision_free());
     }

@@ -58,8 +58,9 @@ impl MapMetadata {
     /// [`MapError::InvalidValue`], [`MapError::UnknownMode`], [`MapError::EmptyImagePath`], and
     /// those of [`MapMetadata::validate`].
     pub fn parse(yaml: &str, base_dir: &Path) -> Result<Self, MapError> {
-        let docs = YamlLoader::load_from_str(yaml)
-            .map_err(|e| MapError::Yaml { message: e.to_string() })?;
+        let docs = YamlLoader::load_from_str(yaml).map_err(|e| MapError::Yaml {
+            message: e.to_string(),
+        })?;
         let doc = docs.into_iter().next().ok_or(MapError::NotAMapping)?;
         if doc.as_hash().is_none() {
             return Err(MapError::NotAMapping);
@@ -110,7 +111,15 @@ impl MapMetadata {
             Yaml::Boolean(b) => *b,
             other => return Err(invalid("negate", "0, 1, true or false", other)),
         };
-        let meta = Self { image, resolution_m, origin, negate, occupied_thresh, free_thresh, mode };
+        let meta = Self {
+            image,
+            resolution_m,
+            origin,
+            negate,
+            occupied_thresh,
+            free_thresh,
+            mode,
+        };
         meta.validate()?;
         Ok(meta)
     }
@@ -123,16 +132,25 @@ impl MapMetadata {
     /// [`MapError::InvalidThresholds`].
     pub fn validate(&self) -> Result<(), MapError> {
         if !(self.resolution_m.is_finite() && self.resolution_m > 0.0) {
-            return Err(MapError::InvalidResolution { value: self.resolution_m });
+            return Err(MapError::InvalidResolution {
+                value: self.resolution_m,
+            });
         }
         if !self.origin.is_finite() {
             let o = self.origin;
-            return Err(MapError::InvalidOrigin { x: o.x, y: o.y, yaw: o.theta });
+            return Err(MapError::InvalidOrigin {
+                x: o.x,
+                y: o.y,
+                yaw: o.theta,
+            });
         }
         let (f, o) = (self.free_thresh, self.occupied_thresh);
         // Written so that NaN fails.
         if !(f >= 0.0 && f < o && o <= 1.0) {
-            return Err(MapError::InvalidThresholds { free: f, occupied: o });
+            return Err(MapError::InvalidThresholds {
+                free: f,
+                occupied: o,
+            });
         }
         Ok(())
     }
@@ -155,7 +173,11 @@ impl MapMetadata {
                 }
             }
             MapMode::Scale => {
-                let occ = if self.negate { px.shade } else { 1.0 - px.shade };
+                let occ = if self.negate {
+                    px.shade
+                } else {
+                    1.0 - px.shade
+                };
                 if px.alpha.is_some_and(|a| a < 1.0) {
                     OccupancyGrid::UNKNOWN
                 } else if self.occupied_thresh < occ {
@@ -193,7 +215,11 @@ fn describe(v: &Yaml) -> String {
 }
 
 fn invalid(key: &'static str, expected: &'static str, found: &Yaml) -> MapError {
-    MapError::InvalidValue { key, expected, found: describe(found) }
+    MapError::InvalidValue {
+        key,
+        expected,
+        found: describe(found),
+    }
 }
 
 /// A YAML number (`.nan` and `.inf` parse, to be rejected by `validate` with their own error).
@@ -222,8 +248,12 @@ mod tests {
         assert_eq!(m.mode, MapMode::Trinary);
         assert_eq!(m.origin, Pose::new(-1.0, 2.5, 0.0));
         assert!(!m.negate);
-        let m = parse(&GOOD.replace("negate: 0", "negate: true").replace("m.pgm", "/abs/x.png"))
-            .unwrap();
+        let m = parse(
+            &GOOD
+                .replace("negate: 0", "negate: true")
+                .replace("m.pgm", "/abs/x.png"),
+        )
+        .unwrap();
         assert!(m.negate);
         assert_eq!(m.image, PathBuf::from("/abs/x.png"));
         let m = parse(&format!("{GOOD}mode: scale\n")).unwrap();
@@ -232,7 +262,10 @@ mod tests {
 
     #[test]
     fn typed_errors() {
-        assert!(matches!(parse("image: [unclosed"), Err(MapError::Yaml { .. })));
+        assert!(matches!(
+            parse("image: [unclosed"),
+            Err(MapError::Yaml { .. })
+        ));
         assert!(matches!(parse("- a\n- b\n"), Err(MapError::NotAMapping)));
         assert!(matches!(parse(""), Err(MapError::NotAMapping)));
         assert!(matches!(
@@ -249,7 +282,10 @@ mod tests {
         ));
         assert!(matches!(
             parse(&GOOD.replace("0.05", "fine")),
-            Err(MapError::InvalidValue { key: "resolution", .. })
+            Err(MapError::InvalidValue {
+                key: "resolution",
+                ..
+            })
         ));
         assert!(matches!(
             parse(&GOOD.replace("[-1, 2.5, 0.0]", "[1, 2]")),
@@ -278,7 +314,10 @@ mod tests {
     }
 
     fn px(v: u8) -> Pixel {
-        Pixel { shade: v as f64 / 255.0, alpha: None }
+        Pixel {
+            shade: v as f64 / 255.0,
+            alpha: None,
+        }
     }
 
     #[test]
@@ -305,14 +344,29 @@ mod tests {
         m.mode = MapMode::Scale;
         m.free_thresh = 0.25;
         // occ = 0.45: (0.45 - 0.25) / 0.4 = 0.5 -> 50.
-        let p = Pixel { shade: 0.55, alpha: None };
+        let p = Pixel {
+            shade: 0.55,
+            alpha: None,
+        };
         assert_eq!(m.classify(p), 50);
-        assert_eq!(m.classify(Pixel { shade: 0.55, alpha: Some(0.5) }), -1);
+        assert_eq!(
+            m.classify(Pixel {
+                shade: 0.55,
+                alpha: Some(0.5)
+            }),
+            -1
+        );
         m.mode = MapMode::Raw;
         assert_eq!(m.classify(px(37)), 37);
         assert_eq!(m.classify(px(101)), -1);
         m.mode = MapMode::Trinary;
         // Alpha counts as a fourth channel in trinary: white, fully transparent -> 0.75 shade.
-        assert_eq!(m.classify(Pixel { shade: 1.0, alpha: Some(0.0) }), -1);
+        assert_eq!(
+            m.classify(Pixel {
+                shade: 1.0,
+                alpha: Some(0.0)
+            }),
+            -1
+        );
     }
 }

@@ -17,13 +17,23 @@ pub(crate) struct CubicFit {
 fn basis(u: f64) -> [f64; 4] {
     let v = 1.0 - u;
     let (u2, u3) = (u * u, u * u * u);
-    [v * v * v / 6.0, (3.0 * u3 - 6.0 * u2 + 4.0) / 6.0, (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) / 6.0, u3 / 6.0]
+    [
+        v * v * v / 6.0,
+        (3.0 * u3 - 6.0 * u2 + 4.0) / 6.0,
+        (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) / 6.0,
+        u3 / 6.0,
+    ]
 }
 
 /// d basis / du.
 fn dbasis(u: f64) -> [f64; 4] {
     let v = 1.0 - u;
-    [-v * v / 2.0, (3.0 * u * u - 4.0 * u) / 2.0, (-3.0 * u * u + 2.0 * u + 1.0) / 2.0, u * u / 2.0]
+    [
+        -v * v / 2.0,
+        (3.0 * u * u - 4.0 * u) / 2.0,
+        (-3.0 * u * u + 2.0 * u + 1.0) / 2.0,
+        u * u / 2.0,
+    ]
 }
 
 const BW: usize = 3; // half-bandwidth of the normal equations
@@ -37,7 +47,11 @@ impl CubicFit {
         let pieces = ((length / knot_spacing).round() as usize).max(1);
         let h = length / pieces as f64;
         let m = pieces + 3;
-        let mut fit = Self { h, pieces, coef: vec![0.0; m] };
+        let mut fit = Self {
+            h,
+            pieces,
+            coef: vec![0.0; m],
+        };
         // Lower band: a[i][k] holds A[i][i - BW + k].
         let mut a = vec![[0.0f64; BW + 1]; m];
         let mut rhs = vec![0.0f64; m];

@@ -35,7 +35,11 @@ impl TrajectorySample {
     }
 
     fn is_finite(&self) -> bool {
-        [self.t, self.x, self.y, self.theta, self.s, self.v_ref, self.w_ref].iter().all(|v| v.is_finite())
+        [
+            self.t, self.x, self.y, self.theta, self.s, self.v_ref, self.w_ref,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
     }
 }
 
@@ -182,7 +186,10 @@ impl Trajectory {
         let first = *self.first();
         let last = *self.last();
         if !t.is_finite() || t <= first.t {
-            return TrajectorySample { t: if t.is_finite() { t } else { first.t }, ..first };
+            return TrajectorySample {
+                t: if t.is_finite() { t } else { first.t },
+                ..first
+            };
         }
         if t >= last.t {
             return TrajectorySample { t, ..last };
@@ -195,7 +202,11 @@ impl Trajectory {
         let v = a.v_ref + r * (b.v_ref - a.v_ref);
         let w = a.w_ref + r * (b.w_ref - a.w_ref);
         // Progress along the interval: integral of the driving rate over its total.
-        let (u0, u1) = if b.s > a.s { (a.v_ref, b.v_ref) } else { (a.w_ref, b.w_ref) };
+        let (u0, u1) = if b.s > a.s {
+            (a.v_ref, b.v_ref)
+        } else {
+            (a.w_ref, b.w_ref)
+        };
         let total = 0.5 * (u0 + u1) * dt;
         let f = if total.abs() > 1e-15 {
             ((u0 * tau + 0.5 * (u1 - u0) * tau * r) / total).clamp(0.0, 1.0)
@@ -221,16 +232,26 @@ impl Trajectory {
     pub fn check_limits(&self, limits: &KinematicLimits, tol: f64) -> Result<(), LimitViolation> {
         for (index, s) in self.samples.iter().enumerate() {
             let (v, w) = (s.v_ref, s.w_ref);
-            let limit = if !(v >= limits.v_min - tol && v <= limits.v_max + tol) {
+            // Written so that NaN fails every test.
+            let speed_ok = v >= limits.v_min - tol && v <= limits.v_max + tol;
+            let turn_ok = w.abs() <= limits.w_max + tol;
+            let diamond_ok = v.abs() + limits.k_vw * w.abs() <= limits.v_lim + tol;
+            let limit = if !speed_ok {
                 Limit::Speed
-            } else if !(w.abs() <= limits.w_max + tol) {
+            } else if !turn_ok {
                 Limit::TurnRate
-            } else if !(v.abs() + limits.k_vw * w.abs() <= limits.v_lim + tol) {
+            } else if !diamond_ok {
                 Limit::Diamond
             } else {
                 continue;
             };
-            return Err(LimitViolation { index, t: s.t, v, w, limit });
+            return Err(LimitViolation {
+                index,
+                t: s.t,
+                v,
+                w,
+                limit,
+            });
         }
         Ok(())
     }
@@ -239,7 +260,10 @@ impl Trajectory {
     pub fn max_accelerations(&self) -> (f64, f64) {
         self.samples.windows(2).fold((0.0f64, 0.0f64), |(a, b), p| {
             let dt = p[1].t - p[0].t;
-            (a.max(((p[1].v_ref - p[0].v_ref) / dt).abs()), b.max(((p[1].w_ref - p[0].w_ref) / dt).abs()))
+            (
+                a.max(((p[1].v_ref - p[0].v_ref) / dt).abs()),
+                b.max(((p[1].w_ref - p[0].w_ref) / dt).abs()),
+            )
         })
     }
 
@@ -250,7 +274,11 @@ impl Trajectory {
     pub fn write_csv<W: Write>(&self, mut out: W) -> std::io::Result<()> {
         writeln!(out, "t,x,y,theta,s,v_ref,w_ref")?;
         for s in &self.samples {
-            writeln!(out, "{},{},{},{},{},{},{}", s.t, s.x, s.y, s.theta, s.s, s.v_ref, s.w_ref)?;
+            writeln!(
+                out,
+                "{},{},{},{},{},{},{}",
+                s.t, s.x, s.y, s.theta, s.s, s.v_ref, s.w_ref
+            )?;
         }
         Ok(())
     }
@@ -261,7 +289,15 @@ mod tests {
     use super::*;
 
     fn sample(t: f64, x: f64, theta: f64, v: f64, w: f64) -> TrajectorySample {
-        TrajectorySample { t, x, y: 0.0, theta, s: x, v_ref: v, w_ref: w }
+        TrajectorySample {
+            t,
+            x,
+            y: 0.0,
+            theta,
+            s: x,
+            v_ref: v,
+            w_ref: w,
+        }
     }
 
     #[test]
@@ -288,7 +324,12 @@ mod tests {
         // 0 -> 0.4 rad/s in 1 s: heading 0.2 rad at the end; 0.05 rad at half time.
         let tr = Trajectory::from_samples(vec![
             sample(0.0, 1.0, 0.0, 0.0, 0.0),
-            TrajectorySample { t: 1.0, theta: 0.2, w_ref: 0.4, ..sample(0.0, 1.0, 0.0, 0.0, 0.0) },
+            TrajectorySample {
+                t: 1.0,
+                theta: 0.2,
+                w_ref: 0.4,
+                ..sample(0.0, 1.0, 0.0, 0.0, 0.0)
+            },
         ])
         .unwrap();
         assert!((tr.sample_at(0.5).theta - 0.05).abs() < 1e-12);
@@ -296,7 +337,10 @@ mod tests {
 
     #[test]
     fn errors_and_limits() {
-        assert_eq!(Trajectory::from_samples(vec![]), Err(TrajectoryError::Empty));
+        assert_eq!(
+            Trajectory::from_samples(vec![]),
+            Err(TrajectoryError::Empty)
+        );
         let s = sample(0.0, 0.0, 0.0, 0.0, 0.0);
         assert_eq!(
             Trajectory::from_samples(vec![s, s]),
@@ -314,6 +358,8 @@ mod tests {
         assert_eq!(tr.check_limits(&lim, 1e-9).unwrap_err().limit, Limit::Speed);
         let mut csv = Vec::new();
         tr.write_csv(&mut csv).unwrap();
-        assert!(String::from_utf8(csv).unwrap().starts_with("t,x,y,theta,s,v_ref,w_ref\n0,0,0"));
+        assert!(String::from_utf8(csv)
+            .unwrap()
+            .starts_with("t,x,y,theta,s,v_ref,w_ref\n0,0,0"));
     }
 }

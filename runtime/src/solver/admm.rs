@@ -327,8 +327,8 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
             }
         }
         let mat = MatMut::from_column_major_slice_mut(&mut self.kfac, n, n);
-        let mut stack = MemStack::new(&mut self.mem);
-        cholesky_in_place(mat, LltRegularization::default(), Par::Seq, &mut stack, Default::default())
+        let stack = MemStack::new(&mut self.mem);
+        cholesky_in_place(mat, LltRegularization::default(), Par::Seq, stack, Default::default())
             .map_err(|e| SetupError::NotPositiveDefinite { detail: format!("Cholesky of the ADMM matrix failed: {e:?}") })?;
         Ok(())
     }
@@ -473,8 +473,8 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
             {
                 let l = MatRef::from_column_major_slice(&self.kfac, n, n);
                 let rhs = MatMut::from_column_major_slice_mut(&mut self.xt, n, 1);
-                let mut stack = MemStack::new(&mut self.mem);
-                solve_in_place_with_conj(l, Conj::No, rhs, Par::Seq, &mut stack);
+                let stack = MemStack::new(&mut self.mem);
+                solve_in_place_with_conj(l, Conj::No, rhs, Par::Seq, stack);
             }
             Self::apply_a(&self.ag, n, &self.xt, &mut self.zt);
             for j in 0..n {

@@ -17,6 +17,8 @@ pub struct StagePolygon<const NU: usize> {
     /// vectors `e_k = v_{k+1} - v_k` with `1 / |e_k|^2` (0 for a degenerate edge).
     verts: Vec<[f64; 2]>,
     edges: Vec<([f64; 2], f64)>,
+    /// Outward normal `n_k` and offset `n_k' v_k` of every edge (counter-clockwise order).
+    normals: Vec<([f64; 2], f64)>,
     scratch: Vec<[f64; 2]>,
 }
 
@@ -53,7 +55,7 @@ impl<const NU: usize> StagePolygon<NU> {
             }
         }
         let cap = 5 + rows.len();
-        let mut set = Self { lo, hi, rows, verts: Vec::with_capacity(cap), edges: Vec::with_capacity(cap), scratch: Vec::with_capacity(cap) };
+        let mut set = Self { lo, hi, rows, verts: Vec::with_capacity(cap), edges: Vec::with_capacity(cap), normals: Vec::with_capacity(cap), scratch: Vec::with_capacity(cap) };
         if NU == 2 && !set.rows.is_empty() && set.some_feasible_point().is_none() {
             let detail = set.conflict_description();
             return Err(SetupError::EmptyInputSet { stage, detail });
@@ -74,6 +76,7 @@ impl<const NU: usize> StagePolygon<NU> {
     fn build_polygon(&mut self) {
         self.verts.clear();
         self.edges.clear();
+        self.normals.clear();
         if NU != 2 || self.rows.is_empty() {
             return;
         }
@@ -110,6 +113,8 @@ impl<const NU: usize> StagePolygon<NU> {
             let e = [q[0] - p[0], q[1] - p[1]];
             let ee = e[0] * e[0] + e[1] * e[1];
             self.edges.push((e, if ee > 0.0 { 1.0 / ee } else { 0.0 }));
+            let nrm = [e[1], -e[0]];
+            self.normals.push((nrm, nrm[0] * p[0] + nrm[1] * p[1]));
         }
     }
 
@@ -159,11 +164,16 @@ impl<const NU: usize> StagePolygon<NU> {
         if self.contains(u, FEAS_TOL) {
             return;
         }
-        // Outside a convex polygon the projection is the closest point of its boundary.
+        // Outside a convex polygon the projection is the closest point of its boundary, on an
+        // edge whose line the point violates (a projection onto a vertex lies in the normal
+        // cone of two edges, one of which the point then violates).
         let p = [u[0], u[1]];
         let mut best = [p[0].clamp(self.lo[0], self.hi[0]), p[1].clamp(self.lo[1], self.hi[1])];
         let mut best_d = f64::INFINITY;
-        for (v, (e, inv)) in self.verts.iter().zip(&self.edges) {
+        for ((v, (e, inv)), (nrm, off)) in self.verts.iter().zip(&self.edges).zip(&self.normals) {
+            if nrm[0] * p[0] + nrm[1] * p[1] <= *off && *inv > 0.0 {
+                continue;
+            }
             let t = (((p[0] - v[0]) * e[0] + (p[1] - v[1]) * e[1]) * inv).clamp(0.0, 1.0);
             let c = [v[0] + t * e[0], v[1] + t * e[1]];
             let d = (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]);
@@ -200,6 +210,7 @@ impl<const NU: usize> StagePolygon<NU> {
             rows: self.rows.clone(),
             verts: Vec::new(),
             edges: Vec::new(),
+            normals: Vec::new(),
             scratch: Vec::new(),
         };
         let n = 4 + self.rows.len();

@@ -8,6 +8,7 @@ use std::collections::BinaryHeap;
 use agv_controllers::astar::{self, PlanError};
 use agv_controllers::map::{Cell, InflatedGrid, OccupancyGrid, Pose};
 use proptest::prelude::*;
+use proptest::test_runner::FileFailurePersistence;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -90,7 +91,12 @@ fn random_grid(seed: u64, w: usize, h: usize, density: f64, radius_cells: f64) -
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 400, ..ProptestConfig::default() })]
+    // Failing cases are kept beside this file, in astar_property.proptest-regressions.
+    #![proptest_config(ProptestConfig {
+        cases: 400,
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn astar_cost_equals_dijkstra(

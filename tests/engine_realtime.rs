@@ -38,6 +38,7 @@ fn realtime_settings_are_accurate_cold_and_warm() {
         let u0 = fast.first_input();
         z0 = unicycle_step(&z0, &u0, fx.dt);
     }
+    eprintln!("worst input error over the sequence: {worst:e}");
     assert!(worst <= 1e-6, "worst input error {worst:e}");
 }
 

@@ -9,16 +9,22 @@ fn scratch() {
     let plan = plan_paper(&base).unwrap();
     println!("plan {:?} {:?} {:.1}s", plan.smoothing, plan.smoothing_status, t0.elapsed().as_secs_f64());
     let sqp = NmpcSettings { mode: NmpcMode::Sqp, max_sqp_iter: 3, step_tol: 1e-6, ..NmpcSettings::default() };
+    let tk = base.tracking;
+    let _ = sqp;
+    let tk = base.tracking;
+    let _ = sqp;
+    let pf = |g: f64| Some(PoseFilter { gain: g, response: agv_controllers::kinematic::VelocityResponse::of(&base.sim), step_s: 0.005 });
     let cases: Vec<(&str, ScenarioSettings)> = vec![
-        ("default", base),
-        ("nonoise", ScenarioSettings { sim: SimSettings { position_noise_m: 0.0, heading_noise_rad: 0.0, ..base.sim }, ..base }),
-        ("nolag", ScenarioSettings { sim: SimSettings { time_constant_s: 1e-6, accel_mps2: 1e6, angular_accel_radps2: 1e6, ..base.sim }, ..base }),
-        ("waypoints", ScenarioSettings { tracking: TrackingSettings { timing: StepTiming::Waypoints, ..base.tracking }, ..base }),
-        ("sqp3", ScenarioSettings { tracking: TrackingSettings { nmpc: sqp, ..base.tracking }, ..base }),
+        ("lead0.1", ScenarioSettings { tracking: TrackingSettings { lead_s: 0.1, ..tk }, ..base }),
+        ("lead.1f.5", ScenarioSettings { tracking: TrackingSettings { lead_s: 0.1, pose_filter: pf(0.5), ..tk }, ..base }),
+        ("lead.1f.3", ScenarioSettings { tracking: TrackingSettings { lead_s: 0.1, pose_filter: pf(0.3), ..tk }, ..base }),
+        ("lead.1f.2", ScenarioSettings { tracking: TrackingSettings { lead_s: 0.1, pose_filter: pf(0.2), ..tk }, ..base }),
+        ("lead.1f.1", ScenarioSettings { tracking: TrackingSettings { lead_s: 0.1, pose_filter: pf(0.1), ..tk }, ..base }),
+        ("wp.1f.2", ScenarioSettings { tracking: TrackingSettings { lead_s: 0.1, timing: StepTiming::Waypoints, pose_filter: pf(0.2), ..tk }, ..base }),
     ];
     for (name, s) in cases {
         for sc in Scheme::ALL {
-            if name != "default" && sc != Scheme::MpcMpc { continue; }
+            if sc != Scheme::MpcMpc { continue; }
             let t0 = std::time::Instant::now();
             let r = run_scheme(&plan, sc, &s).unwrap();
             let p = &r.report;

@@ -27,7 +27,7 @@
 
 use crate::map::Pose;
 use crate::pid::{Pid, PidError, PidGains, PidSettings};
-use crate::tracking::{project_command, TrackCommand, Tracker};
+use crate::tracking::{project_command, PoseFilter, PoseObserver, TrackCommand, Tracker};
 use crate::velocity::{Trajectory, TrajectoryError, TrajectorySample};
 use agv_runtime::limits::KinematicLimits;
 
@@ -47,6 +47,11 @@ pub struct PidTrackingSettings {
     pub w_correction_max: f64,
     /// Kinematic limits of the last-guard projection. Default the paper's.
     pub limits: KinematicLimits,
+    /// Lead of the feed-forward (s): `v_ref`, `w_ref` are taken at `t + lead_s` (as the tracking
+    /// MPC's [`TrackingSettings::lead_s`](crate::tracking::TrackingSettings)). Default 0.
+    pub lead_s: f64,
+    /// Pose filter on the measured pose, as the tracking MPC's. Default `None`.
+    pub pose_filter: Option<PoseFilter>,
 }
 
 impl Default for PidTrackingSettings {
@@ -58,6 +63,8 @@ impl Default for PidTrackingSettings {
             v_correction_max: 0.4,
             w_correction_max: 0.8,
             limits: KinematicLimits::default(),
+            lead_s: 0.0,
+            pose_filter: None,
         }
     }
 }
@@ -84,6 +91,7 @@ pub struct PidTracker {
     v_loop: Pid,
     w_loop: Pid,
     last: PidErrors,
+    observer: PoseObserver,
 }
 
 impl PidTracker {
@@ -94,7 +102,11 @@ impl PidTracker {
     pub fn new(trajectory: &Trajectory, settings: PidTrackingSettings) -> Result<Self, PidError> {
         let v_loop = Pid::new(PidSettings { gains: settings.v_gains, dt_s: settings.tick_s, output_max: settings.v_correction_max })?;
         let w_loop = Pid::new(PidSettings { gains: settings.w_gains, dt_s: settings.tick_s, output_max: settings.w_correction_max })?;
-        Ok(Self { trajectory: trajectory.clone(), settings, v_loop, w_loop, last: PidErrors::default() })
+        if !(settings.lead_s.is_finite() && settings.lead_s >= 0.0) {
+            return Err(PidError::OutOfRange { name: "lead_s", requirement: ">= 0", value: settings.lead_s });
+        }
+        let observer = PoseObserver::new(settings.pose_filter);
+        Ok(Self { trajectory: trajectory.clone(), settings, v_loop, w_loop, last: PidErrors::default(), observer })
     }
 
     /// The errors of the last tick.
@@ -106,10 +118,13 @@ impl PidTracker {
 impl Tracker for PidTracker {
     fn tick(&mut self, t: f64, pose: &[f64; 3]) -> TrackCommand {
         let r = self.trajectory.sample_at(t);
+        let ff = self.trajectory.sample_at(t + self.settings.lead_s);
         if !pose.iter().all(|x| x.is_finite()) {
-            let [v, w] = project_command(&self.settings.limits, r.v_ref, r.w_ref);
+            let [v, w] = project_command(&self.settings.limits, ff.v_ref, ff.w_ref);
+            self.observer.commanded([v, w]);
             return TrackCommand { v, w, fallback: true, projected: false };
         }
+        let pose = &self.observer.update(t, pose);
         let (dx, dy) = (r.x - pose[0], r.y - pose[1]);
         let (s, c) = r.theta.sin_cos();
         let e = PidErrors {
@@ -118,9 +133,10 @@ impl Tracker for PidTracker {
             heading_rad: crate::kinematic::wrap_angle(r.theta - pose[2]),
         };
         self.last = e;
-        let v = r.v_ref + self.v_loop.step(e.along_m);
-        let w = r.w_ref + self.w_loop.step(e.heading_rad + e.cross_m);
+        let v = ff.v_ref + self.v_loop.step(e.along_m);
+        let w = ff.w_ref + self.w_loop.step(e.heading_rad + e.cross_m);
         let [pv, pw] = project_command(&self.settings.limits, v, w);
+        self.observer.commanded([pv, pw]);
         TrackCommand { v: pv, w: pw, fallback: false, projected: !(pv == v && pw == w) }
     }
 
@@ -128,6 +144,7 @@ impl Tracker for PidTracker {
         self.v_loop.reset();
         self.w_loop.reset();
         self.last = PidErrors::default();
+        self.observer = PoseObserver::new(self.settings.pose_filter);
     }
 
     fn trajectory(&self) -> &Trajectory {

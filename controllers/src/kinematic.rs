@@ -148,27 +148,56 @@ impl KinematicVehicle {
 
     /// One substep of `dt` seconds under the held command `(v_cmd, w_cmd)`.
     pub fn step(&mut self, v_cmd: f64, w_cmd: f64, dt: f64, s: &SimSettings) {
-        let (v0, w0) = (self.v, self.w);
-        let a = ((v_cmd - v0) / s.time_constant_s).clamp(-s.accel_mps2, s.accel_mps2);
-        let b = ((w_cmd - w0) / s.time_constant_s).clamp(-s.angular_accel_radps2, s.angular_accel_radps2);
-        // Do not overshoot the command within a substep.
+        let r = VelocityResponse { time_constant_s: s.time_constant_s, accel_mps2: s.accel_mps2, angular_accel_radps2: s.angular_accel_radps2 };
+        r.step(&mut self.pose, &mut self.v, &mut self.w, v_cmd, w_cmd, dt);
+    }
+}
+
+/// The vehicle's velocity response: first order with time constant `time_constant_s`, its rate
+/// saturated. One parameter source for the simulated plant and for a controller's model of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityResponse {
+    /// Time constant (s).
+    pub time_constant_s: f64,
+    /// Largest |dv/dt| (m/s^2).
+    pub accel_mps2: f64,
+    /// Largest |dw/dt| (rad/s^2).
+    pub angular_accel_radps2: f64,
+}
+
+impl VelocityResponse {
+    /// The response of [`SimSettings`].
+    pub fn of(s: &SimSettings) -> Self {
+        Self { time_constant_s: s.time_constant_s, accel_mps2: s.accel_mps2, angular_accel_radps2: s.angular_accel_radps2 }
+    }
+
+    /// One step of `dt` seconds: velocities by forward Euler of the saturated lag (not past the
+    /// command), the pose along the exact arc of the step's mean velocities.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn step(&self, pose: &mut [f64; 3], v: &mut f64, w: &mut f64, v_cmd: f64, w_cmd: f64, dt: f64) {
+        let (v0, w0) = (*v, *w);
+        let tc = self.time_constant_s.max(1e-12);
+        let a = ((v_cmd - v0) / tc).clamp(-self.accel_mps2, self.accel_mps2);
+        let b = ((w_cmd - w0) / tc).clamp(-self.angular_accel_radps2, self.angular_accel_radps2);
         let v1 = if a >= 0.0 { (v0 + a * dt).min(v_cmd.max(v0)) } else { (v0 + a * dt).max(v_cmd.min(v0)) };
         let w1 = if b >= 0.0 { (w0 + b * dt).min(w_cmd.max(w0)) } else { (w0 + b * dt).max(w_cmd.min(w0)) };
         let (vm, wm) = (0.5 * (v0 + v1), 0.5 * (w0 + w1));
-        let th = self.pose[2];
+        let th = pose[2];
         let dth = wm * dt;
         if dth.abs() < 1e-9 {
             let thm = th + 0.5 * dth;
-            self.pose[0] += vm * dt * thm.cos();
-            self.pose[1] += vm * dt * thm.sin();
+            pose[0] += vm * dt * thm.cos();
+            pose[1] += vm * dt * thm.sin();
         } else {
             let r = vm / wm;
-            self.pose[0] += r * ((th + dth).sin() - th.sin());
-            self.pose[1] -= r * ((th + dth).cos() - th.cos());
+            pose[0] += r * ((th + dth).sin() - th.sin());
+            pose[1] -= r * ((th + dth).cos() - th.cos());
         }
-        self.pose[2] = th + dth;
-        self.v = v1;
-        self.w = w1;
+        pose[2] = th + dth;
+        *v = v1;
+        *w = w1;
     }
 }
 

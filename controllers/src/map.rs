@@ -603,7 +603,8 @@ impl OccupancyGrid {
     /// [`MapError::InvalidRadius`] for a negative or non-finite radius.
     ///
     /// # Allocation
-    /// Distance, nearest-obstacle and blocked arrays of about `9 (width + 2) (height + 2)` bytes.
+    /// About 11 bytes a cell are kept (a copy of the grid, squared distances, nearest obstacles,
+    /// blocked flags) and 13 more are used during the transform.
     pub fn inflate(&self, radius_m: f64) -> Result<InflatedGrid, MapError> {
         if !(radius_m.is_finite() && radius_m >= 0.0) {
             return Err(MapError::InvalidRadius { value: radius_m });

@@ -184,11 +184,16 @@ impl PlannedScenario {
     }
 }
 
+/// Arc length over which [`end_at_goal`] blends the end-point correction in (m).
+pub const END_BLEND_M: f64 = 1.0;
+
 /// Ends a smoothed leg at its goal position. Algorithm 1's last state is a prediction: it may
-/// stop short of the goal or run past it, and a reference that runs past the goal and back
-/// cannot be driven forward-only. The states are cut at the one nearest the goal (searched in
-/// the second half), which is moved onto the goal when within a quarter of the mean spacing,
-/// otherwise followed by the goal with the heading of the step to it.
+/// stop short of the goal, run past it, or end beside it, and a reference that runs past the
+/// goal and back cannot be driven forward-only. The states are cut at the one nearest the goal
+/// (searched in the second half), and the offset from it to the goal is blended in over the last
+/// [`END_BLEND_M`] of arc length (weight rising smoothly from 0 to 1), so the leg ends exactly at
+/// the goal without a kink; the blended states' headings are recomputed as the directions of
+/// their chords.
 pub fn end_at_goal(mut states: Vec<[f64; 3]>, goal: [f64; 2]) -> Vec<[f64; 3]> {
     let n = states.len();
     if n < 2 {
@@ -197,15 +202,29 @@ pub fn end_at_goal(mut states: Vec<[f64; 3]>, goal: [f64; 2]) -> Vec<[f64; 3]> {
     let d = |p: &[f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
     let j = (n / 2..n).min_by(|&a, &b| d(&states[a]).total_cmp(&d(&states[b]))).unwrap_or(n - 1);
     states.truncate(j + 1);
-    let spacing = states.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum::<f64>() / (states.len().max(2) - 1) as f64;
-    let last = states[j];
-    if d(&last) <= 0.25 * spacing && j > 0 {
-        states[j][0] = goal[0];
-        states[j][1] = goal[1];
-    } else if d(&last) > 1e-9 {
-        let h = (goal[1] - last[1]).atan2(goal[0] - last[0]);
-        let h = last[2] + crate::kinematic::wrap_angle(h - last[2]);
-        states.push([goal[0], goal[1], h]);
+    let off = [goal[0] - states[j][0], goal[1] - states[j][1]];
+    let mut arc = 0.0;
+    let mut first = j;
+    for i in (0..=j).rev() {
+        if i < j {
+            arc += (states[i + 1][0] - states[i][0]).hypot(states[i + 1][1] - states[i][1]);
+        }
+        if arc >= END_BLEND_M || i == 0 {
+            break;
+        }
+        let x = 1.0 - arc / END_BLEND_M;
+        let w = x * x * (3.0 - 2.0 * x);
+        states[i][0] += w * off[0];
+        states[i][1] += w * off[1];
+        first = i;
+    }
+    // Headings along the blended chords (the last takes its incoming chord).
+    for i in first.saturating_sub(1)..=j {
+        let (a, b) = if i < j { (i, i + 1) } else { (j - 1, j) };
+        let h = (states[b][1] - states[a][1]).atan2(states[b][0] - states[a][0]);
+        if (states[b][0] - states[a][0]).hypot(states[b][1] - states[a][1]) > 1e-9 {
+            states[i][2] += crate::kinematic::wrap_angle(h - states[i][2]);
+        }
     }
     states
 }

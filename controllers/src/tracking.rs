@@ -77,6 +77,29 @@ pub struct TrackingSettings {
     /// Kinematic limits (input set of the MPC and the last-guard projection). Default the
     /// paper's.
     pub limits: KinematicLimits,
+    /// Lead (s): apply the plan's input scheduled `lead_s` after `t` rather than `u_0`, so that
+    /// a vehicle whose velocity follows its command with a lag of about `lead_s` (a first-order
+    /// response of that time constant) drives the planned velocities on time. 0 is the paper's
+    /// controller. Default 0.
+    pub lead_s: f64,
+    /// Optional pose filter on the measured pose (`None`: the MPC starts from the measurement,
+    /// as in the paper). Default `None`.
+    pub pose_filter: Option<PoseFilter>,
+}
+
+/// A constant-gain pose observer: between ticks the estimate moves by the controller's own
+/// commands through the vehicle's velocity response (dead reckoning from the model), and each
+/// measurement pulls it by `gain` (`est += gain (measured - est)`, the heading difference
+/// wrapped). With i.i.d. localisation noise, gain `g` scales the noise's standard deviation on
+/// the estimate by `sqrt(g / (2 - g))`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseFilter {
+    /// Correction gain in (0, 1] (1: no filtering).
+    pub gain: f64,
+    /// The vehicle's velocity response (the same parameters as the plant's).
+    pub response: crate::kinematic::VelocityResponse,
+    /// Prediction substep (s).
+    pub step_s: f64,
 }
 
 impl Default for TrackingSettings {
@@ -87,7 +110,63 @@ impl Default for TrackingSettings {
             min_first_step_s: 1e-3,
             nmpc: NmpcSettings { mode: NmpcMode::RealTimeIteration, ..NmpcSettings::default() },
             limits: KinematicLimits::default(),
+            lead_s: 0.0,
+            pose_filter: None,
         }
+    }
+}
+
+/// The state of a [`PoseFilter`] (or a pass-through without one).
+///
+/// # Allocation
+/// None.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseObserver {
+    filter: Option<PoseFilter>,
+    est: [f64; 3],
+    vel: [f64; 2],
+    cmd: [f64; 2],
+    t: f64,
+    valid: bool,
+}
+
+impl PoseObserver {
+    /// An observer with no estimate yet.
+    pub fn new(filter: Option<PoseFilter>) -> Self {
+        Self { filter, est: [0.0; 3], vel: [0.0; 2], cmd: [0.0; 2], t: 0.0, valid: false }
+    }
+
+    /// The pose to control from at time `t`: the measurement without a filter (or at the first
+    /// call), else the prediction from the last estimate under the last command, corrected
+    /// towards the measurement.
+    pub fn update(&mut self, t: f64, measured: &[f64; 3]) -> [f64; 3] {
+        let Some(f) = self.filter else {
+            return *measured;
+        };
+        if !self.valid || !(t >= self.t) {
+            self.est = *measured;
+            self.valid = true;
+        } else {
+            let mut left = t - self.t;
+            let [mut v, mut w] = self.vel;
+            while left > 1e-12 {
+                let h = left.min(f.step_s);
+                f.response.step(&mut self.est, &mut v, &mut w, self.cmd[0], self.cmd[1], h);
+                left -= h;
+            }
+            self.vel = [v, w];
+            let g = f.gain;
+            self.est[0] += g * (measured[0] - self.est[0]);
+            self.est[1] += g * (measured[1] - self.est[1]);
+            self.est[2] += g * crate::kinematic::wrap_angle(measured[2] - self.est[2]);
+        }
+        self.t = t;
+        self.est
+    }
+
+    /// Records the command applied from the last update on.
+    pub fn commanded(&mut self, cmd: [f64; 2]) {
+        self.cmd = cmd;
     }
 }
 
@@ -121,6 +200,21 @@ impl TrackingSettings {
         }
         if !(self.min_first_step_s.is_finite() && self.min_first_step_s > 0.0) {
             return bad("min_first_step_s", self.min_first_step_s, "must be finite and > 0");
+        }
+        if !(self.lead_s.is_finite() && self.lead_s >= 0.0) {
+            return bad("lead_s", self.lead_s, "must be finite and >= 0");
+        }
+        if let Some(f) = &self.pose_filter {
+            if !(f.gain.is_finite() && f.gain > 0.0 && f.gain <= 1.0) {
+                return bad("pose_filter.gain", f.gain, "must lie in (0, 1]");
+            }
+            if !(f.step_s.is_finite() && f.step_s > 0.0) {
+                return bad("pose_filter.step_s", f.step_s, "must be finite and > 0");
+            }
+            let r = &f.response;
+            if ![r.time_constant_s, r.accel_mps2, r.angular_accel_radps2].iter().all(|x| x.is_finite() && *x > 0.0) {
+                return bad("pose_filter.response", r.time_constant_s, "must be finite and > 0");
+            }
         }
         let l = &self.limits;
         if ![l.v_min, l.v_max, l.w_max, l.k_vw, l.v_lim].iter().all(|x| x.is_finite()) {
@@ -233,6 +327,7 @@ pub struct TrackingMpc {
     u_prev: [f64; 2],
     last_info: Option<NmpcInfo>,
     stats: TrackingStats,
+    observer: PoseObserver,
 }
 
 impl TrackingMpc {
@@ -272,6 +367,7 @@ impl TrackingMpc {
             u_prev: [0.0; 2],
             last_info: None,
             stats: TrackingStats::default(),
+            observer: PoseObserver::new(settings.pose_filter),
         })
     }
 
@@ -395,16 +491,38 @@ impl TrackingMpc {
         }
     }
 
-    fn fallback_command(&self, t: f64, k: usize) -> [f64; 2] {
-        if !self.has_plan {
+    /// The stage of the last good plan that covers `elapsed` seconds after it was made
+    /// (`None` past its horizon).
+    fn plan_stage_at(&self, elapsed: f64) -> Option<usize> {
+        let mut acc = 0.0;
+        for (j, d) in self.plan_dt.iter().enumerate() {
+            acc += d;
+            if elapsed < acc - 1e-9 {
+                return Some(j);
+            }
+        }
+        None
+    }
+
+    /// The input of the last good plan at `elapsed` seconds after it was made plus the lead; a
+    /// stop past the plan's horizon or without a plan.
+    fn plan_input(&self, elapsed: f64) -> [f64; 2] {
+        if !(self.has_plan && elapsed.is_finite()) {
             return [0.0, 0.0];
         }
-        let j = if t.is_finite() { self.stages_elapsed(t, k).min(HORIZON - 1) } else { HORIZON - 1 };
-        [self.plan[2 * j], self.plan[2 * j + 1]]
+        match self.plan_stage_at(elapsed.max(0.0) + self.settings.lead_s) {
+            Some(j) => [self.plan[2 * j], self.plan[2 * j + 1]],
+            None => [0.0, 0.0],
+        }
+    }
+
+    fn fallback_command(&self, t: f64, _k: usize) -> [f64; 2] {
+        self.plan_input(t - self.plan_t)
     }
 
     fn finish(&mut self, u: [f64; 2], fallback: bool) -> TrackCommand {
         let p = project_command(&self.settings.limits, u[0], u[1]);
+        self.observer.commanded(p);
         let projected = !(u[0] == p[0] && u[1] == p[1]);
         self.stats.projections += usize::from(projected);
         self.stats.fallbacks += usize::from(fallback);
@@ -426,6 +544,7 @@ impl Tracker for TrackingMpc {
             let u = self.fallback_command(t, self.plan_k);
             return self.finish(u, true);
         }
+        let pose = &self.observer.update(t, pose);
         let k = self.fill_window(t, pose[2]);
         let shift = if self.has_plan { self.stages_elapsed(t, k) } else { 0 };
         let start = if !self.has_plan {
@@ -451,7 +570,11 @@ impl Tracker for TrackingMpc {
             self.plan_k = k;
             self.has_plan = true;
             self.last_good = true;
-            self.finish([u[0], u[1]], false)
+            let c = self.plan_input(0.0);
+            let out = self.finish(c, false);
+            // du_0 is taken against the input planned for the stage before stage 0.
+            self.u_prev = [self.plan[0], self.plan[1]];
+            out
         } else {
             self.last_good = false;
             let u = self.fallback_command(t, k);
@@ -465,6 +588,7 @@ impl Tracker for TrackingMpc {
         self.u_prev = [0.0; 2];
         self.last_info = None;
         self.stats = TrackingStats::default();
+        self.observer = PoseObserver::new(self.settings.pose_filter);
         self.nmpc.qp_mut().reset_warm_start();
     }
 

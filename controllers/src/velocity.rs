@@ -110,6 +110,14 @@ pub enum VelocityError {
         /// Its value.
         value: f64,
     },
+    /// The path would need more than [`MAX_SAMPLES`] samples at the sample spacing.
+    #[error("the path needs {samples} samples at the sample spacing, more than {max}")]
+    TooManySamples {
+        /// Samples needed (saturating).
+        samples: usize,
+        /// [`MAX_SAMPLES`].
+        max: usize,
+    },
     /// The heading fit's normal equations were not positive definite (should not occur).
     #[error("the heading fit of drive segment {segment} failed")]
     FitFailed {
@@ -188,6 +196,9 @@ pub struct VelocityReport {
     /// Largest `|dw_ref/dt|` between samples, turns and driving (rad/s^2).
     pub max_angular_accel_radps2: f64,
 }
+
+/// Most samples a trajectory may have (ten million: 500 km at the default 0.05 m spacing).
+pub const MAX_SAMPLES: usize = 10_000_000;
 
 /// Rounds of the drive angular-acceleration slowdown before giving up on the last few intervals
 /// (the report's `max_angular_accel_radps2` then tells).
@@ -387,7 +398,7 @@ impl Builder<'_> {
 /// # Errors
 /// [`VelocityError::Empty`], [`VelocityError::NonFinitePose`],
 /// [`VelocityError::InvalidLimits`], [`VelocityError::InvalidSetting`],
-/// [`VelocityError::FitFailed`].
+/// [`VelocityError::TooManySamples`], [`VelocityError::FitFailed`].
 ///
 /// # Allocation
 /// The output and per-segment scratch; meant for planning, not for a control tick.
@@ -403,6 +414,16 @@ pub fn plan_with_report(
     }
     if let Some(index) = poses.iter().position(|p| !p.iter().all(|v| v.is_finite())) {
         return Err(VelocityError::NonFinitePose { index });
+    }
+    let needed = poses.windows(2).fold(1.0f64, |n, w| {
+        let d = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        n + (d / settings.max_sample_spacing_m).ceil().max(1.0) + 4.0
+    });
+    if !(needed <= MAX_SAMPLES as f64) {
+        return Err(VelocityError::TooManySamples {
+            samples: needed.min(usize::MAX as f64) as usize,
+            max: MAX_SAMPLES,
+        });
     }
     // Split into drive segments and turns.
     let same =
@@ -565,6 +586,10 @@ mod tests {
                 field: "accel_mps2",
                 ..
             })
+        ));
+        assert!(matches!(
+            plan(&[[0.0, 0.0, 0.0], [1e300, 0.0, 0.0]], &lim, &s),
+            Err(VelocityError::TooManySamples { .. })
         ));
         // One pose: one sample at rest.
         let tr = plan(&[[1.0, 2.0, 0.5]], &lim, &s).unwrap();

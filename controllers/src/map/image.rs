@@ -149,6 +149,14 @@ fn decode_png(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     let size = reader
         .output_buffer_size()
         .ok_or_else(|| size_error(w, h))?;
+    // Deflate expands at most about 1032:1; a header announcing more is a lie, and believing it
+    // would allocate for nothing.
+    if size / 1100 > bytes.len() {
+        return Err(MapError::Png {
+            path: path.to_path_buf(),
+            message: format!("{w} x {h} pixels cannot fit in {} bytes", bytes.len()),
+        });
+    }
     let mut buf = vec![0u8; size];
     let info = reader.next_frame(&mut buf).map_err(png_err)?;
     let (channels, has_alpha) = match info.color_type {
@@ -251,7 +259,12 @@ fn decode_pgm(bytes: &[u8], path: &Path) -> Result<Raster, MapError> {
     }
     let n = w * h;
     let maxval = maxval as u32;
-    let mut samples = Vec::with_capacity(n);
+    // A plain sample takes at least two bytes: do not trust the header for the allocation.
+    let mut samples = Vec::with_capacity(if plain {
+        n.min(bytes.len() / 2 + 1)
+    } else {
+        n.min(bytes.len())
+    });
     if plain {
         for index in 0..n {
             let tok = hdr.token().ok_or_else(|| {

@@ -44,7 +44,8 @@ impl CubicFit {
     /// `smoothing * samples / coefficients`. `None` if the system is not positive definite.
     pub fn fit(s: &[f64], theta: &[f64], knot_spacing: f64, smoothing: f64) -> Option<Self> {
         let length = *s.last()?;
-        let pieces = ((length / knot_spacing).round() as usize).max(1);
+        // At most one piece per sample: more would only be fixed by the penalty.
+        let pieces = ((length / knot_spacing).round() as usize).clamp(1, s.len().max(1));
         let h = length / pieces as f64;
         let m = pieces + 3;
         let mut fit = Self {

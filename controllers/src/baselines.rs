@@ -57,8 +57,18 @@ pub struct PidTrackingSettings {
 impl Default for PidTrackingSettings {
     fn default() -> Self {
         Self {
-            v_gains: PidGains { k_p: 0.065, k_i: 0.0, k_d: 0.13, k_n: 20.0 },
-            w_gains: PidGains { k_p: 0.1, k_i: 0.05, k_d: 0.2, k_n: 20.0 },
+            v_gains: PidGains {
+                k_p: 0.065,
+                k_i: 0.0,
+                k_d: 0.13,
+                k_n: 20.0,
+            },
+            w_gains: PidGains {
+                k_p: 0.1,
+                k_i: 0.05,
+                k_d: 0.2,
+                k_n: 20.0,
+            },
             tick_s: 0.05,
             v_correction_max: 0.4,
             w_correction_max: 0.8,
@@ -100,13 +110,32 @@ impl PidTracker {
     /// # Errors
     /// [`PidError`] for bad gains, tick or saturation.
     pub fn new(trajectory: &Trajectory, settings: PidTrackingSettings) -> Result<Self, PidError> {
-        let v_loop = Pid::new(PidSettings { gains: settings.v_gains, dt_s: settings.tick_s, output_max: settings.v_correction_max })?;
-        let w_loop = Pid::new(PidSettings { gains: settings.w_gains, dt_s: settings.tick_s, output_max: settings.w_correction_max })?;
+        let v_loop = Pid::new(PidSettings {
+            gains: settings.v_gains,
+            dt_s: settings.tick_s,
+            output_max: settings.v_correction_max,
+        })?;
+        let w_loop = Pid::new(PidSettings {
+            gains: settings.w_gains,
+            dt_s: settings.tick_s,
+            output_max: settings.w_correction_max,
+        })?;
         if !(settings.lead_s.is_finite() && settings.lead_s >= 0.0) {
-            return Err(PidError::OutOfRange { name: "lead_s", requirement: ">= 0", value: settings.lead_s });
+            return Err(PidError::OutOfRange {
+                name: "lead_s",
+                requirement: ">= 0",
+                value: settings.lead_s,
+            });
         }
         let observer = PoseObserver::new(settings.pose_filter);
-        Ok(Self { trajectory: trajectory.clone(), settings, v_loop, w_loop, last: PidErrors::default(), observer })
+        Ok(Self {
+            trajectory: trajectory.clone(),
+            settings,
+            v_loop,
+            w_loop,
+            last: PidErrors::default(),
+            observer,
+        })
     }
 
     /// The errors of the last tick.
@@ -122,7 +151,12 @@ impl Tracker for PidTracker {
         if !pose.iter().all(|x| x.is_finite()) {
             let [v, w] = project_command(&self.settings.limits, ff.v_ref, ff.w_ref);
             self.observer.commanded([v, w]);
-            return TrackCommand { v, w, fallback: true, projected: false };
+            return TrackCommand {
+                v,
+                w,
+                fallback: true,
+                projected: false,
+            };
         }
         let pose = &self.observer.update(t, pose);
         let (dx, dy) = (r.x - pose[0], r.y - pose[1]);
@@ -137,7 +171,12 @@ impl Tracker for PidTracker {
         let w = ff.w_ref + self.w_loop.step(e.heading_rad + e.cross_m);
         let [pv, pw] = project_command(&self.settings.limits, v, w);
         self.observer.commanded([pv, pw]);
-        TrackCommand { v: pv, w: pw, fallback: false, projected: !(pv == v && pw == w) }
+        TrackCommand {
+            v: pv,
+            w: pw,
+            fallback: false,
+            projected: !(pv == v && pw == w),
+        }
     }
 
     fn reset(&mut self) {
@@ -186,9 +225,19 @@ pub fn constant_speed_trajectory(
     let Some(first) = legs.first() else {
         return Err(TrajectoryError::Empty);
     };
-    let w_peak = if limits.k_vw > 0.0 { limits.w_max.min(limits.v_lim / limits.k_vw) } else { limits.w_max };
+    let w_peak = if limits.k_vw > 0.0 {
+        limits.w_max.min(limits.v_lim / limits.k_vw)
+    } else {
+        limits.w_max
+    };
     let alpha = angular_accel_radps2;
-    let mut out = vec![TrajectorySample { t: 0.0, x: first.start.x, y: first.start.y, theta: first.start.theta, ..Default::default() }];
+    let mut out = vec![TrajectorySample {
+        t: 0.0,
+        x: first.start.x,
+        y: first.start.y,
+        theta: first.start.theta,
+        ..Default::default()
+    }];
     let turn_to = |out: &mut Vec<TrajectorySample>, heading: f64| {
         let last = *out.last().expect("non-empty");
         let d = crate::kinematic::wrap_angle(heading - last.theta);
@@ -199,7 +248,13 @@ pub fn constant_speed_trajectory(
         let ramp_angle = w_peak * w_peak / (2.0 * alpha);
         let mut push = |dt: f64, dth: f64, w: f64| {
             let p = *out.last().expect("non-empty");
-            out.push(TrajectorySample { t: p.t + dt, theta: p.theta + sg * dth, v_ref: 0.0, w_ref: sg * w, ..p });
+            out.push(TrajectorySample {
+                t: p.t + dt,
+                theta: p.theta + sg * dth,
+                v_ref: 0.0,
+                w_ref: sg * w,
+                ..p
+            });
         };
         if d.abs() <= 2.0 * ramp_angle {
             let wp = (alpha * d.abs()).sqrt();
@@ -208,13 +263,20 @@ pub fn constant_speed_trajectory(
         } else {
             let tr = w_peak / alpha;
             push(tr, ramp_angle, w_peak);
-            push((d.abs() - 2.0 * ramp_angle) / w_peak, d.abs() - 2.0 * ramp_angle, w_peak);
+            push(
+                (d.abs() - 2.0 * ramp_angle) / w_peak,
+                d.abs() - 2.0 * ramp_angle,
+                w_peak,
+            );
             push(tr, ramp_angle, 0.0);
         }
     };
     for leg in legs {
         let pts: Vec<[f64; 2]> = leg.points.iter().copied().fold(Vec::new(), |mut acc, p| {
-            if acc.last().is_none_or(|q: &[f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) > 1e-9) {
+            if acc
+                .last()
+                .is_none_or(|q: &[f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) > 1e-9)
+            {
                 acc.push(p);
             }
             acc
@@ -262,25 +324,47 @@ mod tests {
         // Turn of -pi/2 first (trapezoid: 0.5 s ramps at 0.4 rad/s peak).
         let drive_start = tr.samples().iter().position(|s| s.s > 0.0).unwrap() - 1;
         let turn_t = tr.samples()[drive_start].t;
-        assert!((turn_t - (0.5 + std::f64::consts::FRAC_PI_2 / 0.4)).abs() < 1e-9, "{turn_t}");
+        assert!(
+            (turn_t - (0.5 + std::f64::consts::FRAC_PI_2 / 0.4)).abs() < 1e-9,
+            "{turn_t}"
+        );
         assert!(tr.samples()[drive_start].theta.abs() < 1e-12);
         // Drive: 0.05 / 0.2 + 0.05 / 0.4 + 0.0707 / 0.2.
-        let drive_end = tr.samples().iter().position(|s| s.s == tr.last().s).unwrap();
+        let drive_end = tr
+            .samples()
+            .iter()
+            .position(|s| s.s == tr.last().s)
+            .unwrap();
         let dt = tr.samples()[drive_end].t - turn_t;
-        assert!((dt - (0.25 + 0.125 + 0.05f64.hypot(0.05) / 0.2)).abs() < 1e-9, "{dt}");
-        assert!((crate::kinematic::wrap_angle(tr.last().theta - std::f64::consts::PI)).abs() < 1e-12);
+        assert!(
+            (dt - (0.25 + 0.125 + 0.05f64.hypot(0.05) / 0.2)).abs() < 1e-9,
+            "{dt}"
+        );
+        assert!(
+            (crate::kinematic::wrap_angle(tr.last().theta - std::f64::consts::PI)).abs() < 1e-12
+        );
         assert!(constant_speed_trajectory(&[], 0.4, &lim, 0.8).is_err());
     }
 
     #[test]
     fn pid_errors_have_documented_signs() {
-        let s = |t, x| TrajectorySample { t, x, s: x, v_ref: 0.2, ..Default::default() };
+        let s = |t, x| TrajectorySample {
+            t,
+            x,
+            s: x,
+            v_ref: 0.2,
+            ..Default::default()
+        };
         let tr = Trajectory::from_samples(vec![s(0.0, 0.0), s(10.0, 2.0)]).unwrap();
         let mut p = PidTracker::new(&tr, PidTrackingSettings::default()).unwrap();
         // At t = 5 the reference is at x = 1; the vehicle behind and to the right.
         let u = p.tick(5.0, &[0.9, -0.1, 0.0]);
         let e = p.last_errors();
-        assert!((e.along_m - 0.1).abs() < 1e-12 && (e.cross_m - 0.1).abs() < 1e-12 && e.heading_rad == 0.0);
+        assert!(
+            (e.along_m - 0.1).abs() < 1e-12
+                && (e.cross_m - 0.1).abs() < 1e-12
+                && e.heading_rad == 0.0
+        );
         assert!(u.v > 0.2 && u.w > 0.0);
     }
 }

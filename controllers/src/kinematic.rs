@@ -108,7 +108,11 @@ impl SimSettings {
         ];
         for (name, value) in pos {
             if !(value.is_finite() && value > 0.0) {
-                return Err(SimError::BadSetting { name, value, reason: "must be finite and > 0" });
+                return Err(SimError::BadSetting {
+                    name,
+                    value,
+                    reason: "must be finite and > 0",
+                });
             }
         }
         for (name, value) in [
@@ -117,12 +121,23 @@ impl SimSettings {
             ("settle_s", self.settle_s),
         ] {
             if !(value.is_finite() && value >= 0.0) {
-                return Err(SimError::BadSetting { name, value, reason: "must be finite and >= 0" });
+                return Err(SimError::BadSetting {
+                    name,
+                    value,
+                    reason: "must be finite and >= 0",
+                });
             }
         }
-        for (name, value) in [("substeps", self.substeps), ("metrics_every", self.metrics_every)] {
+        for (name, value) in [
+            ("substeps", self.substeps),
+            ("metrics_every", self.metrics_every),
+        ] {
             if value == 0 {
-                return Err(SimError::BadSetting { name, value: 0.0, reason: "must be >= 1" });
+                return Err(SimError::BadSetting {
+                    name,
+                    value: 0.0,
+                    reason: "must be >= 1",
+                });
             }
         }
         Ok(())
@@ -143,12 +158,20 @@ pub struct KinematicVehicle {
 impl KinematicVehicle {
     /// At rest at `pose`.
     pub fn at_rest(pose: [f64; 3]) -> Self {
-        Self { pose, v: 0.0, w: 0.0 }
+        Self {
+            pose,
+            v: 0.0,
+            w: 0.0,
+        }
     }
 
     /// One substep of `dt` seconds under the held command `(v_cmd, w_cmd)`.
     pub fn step(&mut self, v_cmd: f64, w_cmd: f64, dt: f64, s: &SimSettings) {
-        let r = VelocityResponse { time_constant_s: s.time_constant_s, accel_mps2: s.accel_mps2, angular_accel_radps2: s.angular_accel_radps2 };
+        let r = VelocityResponse {
+            time_constant_s: s.time_constant_s,
+            accel_mps2: s.accel_mps2,
+            angular_accel_radps2: s.angular_accel_radps2,
+        };
         r.step(&mut self.pose, &mut self.v, &mut self.w, v_cmd, w_cmd, dt);
     }
 }
@@ -168,7 +191,11 @@ pub struct VelocityResponse {
 impl VelocityResponse {
     /// The response of [`SimSettings`].
     pub fn of(s: &SimSettings) -> Self {
-        Self { time_constant_s: s.time_constant_s, accel_mps2: s.accel_mps2, angular_accel_radps2: s.angular_accel_radps2 }
+        Self {
+            time_constant_s: s.time_constant_s,
+            accel_mps2: s.accel_mps2,
+            angular_accel_radps2: s.angular_accel_radps2,
+        }
     }
 
     /// One step of `dt` seconds: velocities by forward Euler of the saturated lag (not past the
@@ -176,13 +203,29 @@ impl VelocityResponse {
     ///
     /// # Allocation
     /// None.
-    pub fn step(&self, pose: &mut [f64; 3], v: &mut f64, w: &mut f64, v_cmd: f64, w_cmd: f64, dt: f64) {
+    pub fn step(
+        &self,
+        pose: &mut [f64; 3],
+        v: &mut f64,
+        w: &mut f64,
+        v_cmd: f64,
+        w_cmd: f64,
+        dt: f64,
+    ) {
         let (v0, w0) = (*v, *w);
         let tc = self.time_constant_s.max(1e-12);
         let a = ((v_cmd - v0) / tc).clamp(-self.accel_mps2, self.accel_mps2);
         let b = ((w_cmd - w0) / tc).clamp(-self.angular_accel_radps2, self.angular_accel_radps2);
-        let v1 = if a >= 0.0 { (v0 + a * dt).min(v_cmd.max(v0)) } else { (v0 + a * dt).max(v_cmd.min(v0)) };
-        let w1 = if b >= 0.0 { (w0 + b * dt).min(w_cmd.max(w0)) } else { (w0 + b * dt).max(w_cmd.min(w0)) };
+        let v1 = if a >= 0.0 {
+            (v0 + a * dt).min(v_cmd.max(v0))
+        } else {
+            (v0 + a * dt).max(v_cmd.min(v0))
+        };
+        let w1 = if b >= 0.0 {
+            (w0 + b * dt).min(w_cmd.max(w0))
+        } else {
+            (w0 + b * dt).max(w_cmd.min(w0))
+        };
         let (vm, wm) = (0.5 * (v0 + v1), 0.5 * (w0 + w1));
         let th = pose[2];
         let dth = wm * dt;
@@ -212,7 +255,11 @@ pub struct LocalisationNoise {
 impl LocalisationNoise {
     /// Noise with the given standard deviations and seed.
     pub fn new(position_m: f64, heading_rad: f64, seed: u64) -> Self {
-        Self { rng: ChaCha8Rng::seed_from_u64(seed), position_m, heading_rad }
+        Self {
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            position_m,
+            heading_rad,
+        }
     }
 
     fn gaussian_pair(&mut self) -> (f64, f64) {
@@ -227,7 +274,11 @@ impl LocalisationNoise {
     pub fn measure(&mut self, pose: &[f64; 3]) -> [f64; 3] {
         let (a, b) = self.gaussian_pair();
         let (c, _) = self.gaussian_pair();
-        [pose[0] + self.position_m * a, pose[1] + self.position_m * b, pose[2] + self.heading_rad * c]
+        [
+            pose[0] + self.position_m * a,
+            pose[1] + self.position_m * b,
+            pose[2] + self.heading_rad * c,
+        ]
     }
 }
 
@@ -328,7 +379,10 @@ impl RunReport {
     /// # Errors
     /// The writer's I/O errors.
     pub fn write_csv<W: std::io::Write>(&self, mut out: W) -> std::io::Result<()> {
-        writeln!(out, "t,x,y,theta,x_ref,y_ref,theta_ref,x_meas,y_meas,theta_meas,v_cmd,w_cmd,v,w,fallback")?;
+        writeln!(
+            out,
+            "t,x,y,theta,x_ref,y_ref,theta_ref,x_meas,y_meas,theta_meas,v_cmd,w_cmd,v,w,fallback"
+        )?;
         for r in &self.log {
             writeln!(
                 out,
@@ -356,7 +410,8 @@ impl RunReport {
 
 /// Wraps an angle to `(-pi, pi]`.
 pub fn wrap_angle(a: f64) -> f64 {
-    let r = a - std::f64::consts::TAU * ((a + std::f64::consts::PI) / std::f64::consts::TAU).floor();
+    let r =
+        a - std::f64::consts::TAU * ((a + std::f64::consts::PI) / std::f64::consts::TAU).floor();
     if r <= -std::f64::consts::PI {
         r + std::f64::consts::TAU
     } else {
@@ -380,7 +435,11 @@ pub fn cross_track_error(tr: &Trajectory, p: [f64; 2], k: usize, s: f64) -> f64 
         let (a, b) = (&smp[j], &smp[j + 1]);
         let ab = [b.x - a.x, b.y - a.y];
         let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-        let u = if l2 > 0.0 { (((p[0] - a.x) * ab[0] + (p[1] - a.y) * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let u = if l2 > 0.0 {
+            (((p[0] - a.x) * ab[0] + (p[1] - a.y) * ab[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         best = best.min((p[0] - a.x - u * ab[0]).hypot(p[1] - a.y - u * ab[1]));
         j += 1;
     }
@@ -422,7 +481,12 @@ pub fn simulate<T: Tracker + ?Sized>(
         .iter()
         .enumerate()
         .map(|(gi, g)| {
-            let at: Vec<f64> = tr.samples().iter().filter(|p| (p.x - g.x).hypot(p.y - g.y) < 1e-6).map(|p| p.t).collect();
+            let at: Vec<f64> = tr
+                .samples()
+                .iter()
+                .filter(|p| (p.x - g.x).hypot(p.y - g.y) < 1e-6)
+                .map(|p| p.t)
+                .collect();
             let (a, b) = match (at.first(), at.last()) {
                 (Some(a), Some(b)) => (*a, *b),
                 _ => (tr.last().t, tr.last().t),
@@ -434,7 +498,8 @@ pub fn simulate<T: Tracker + ?Sized>(
             }
         })
         .collect();
-    let mut best: Vec<(f64, f64, f64)> = vec![(f64::INFINITY, f64::INFINITY, f64::INFINITY); goals.len()];
+    let mut best: Vec<(f64, f64, f64)> =
+        vec![(f64::INFINITY, f64::INFINITY, f64::INFINITY); goals.len()];
     let (mut violations, mut non_finite) = (0, 0);
     let check_goals = |t: f64, pose: &[f64; 3], best: &mut Vec<(f64, f64, f64)>| {
         for (gi, g) in goals.iter().enumerate() {
@@ -468,7 +533,11 @@ pub fn simulate<T: Tracker + ?Sized>(
             velocity: [vehicle.v, vehicle.w],
             fallback: cmd.fallback,
         });
-        let (vc, wc) = if cmd.v.is_finite() && cmd.w.is_finite() { (cmd.v, cmd.w) } else { (0.0, 0.0) };
+        let (vc, wc) = if cmd.v.is_finite() && cmd.w.is_finite() {
+            (cmd.v, cmd.w)
+        } else {
+            (0.0, 0.0)
+        };
         for j in 0..s.substeps {
             if j % s.metrics_every == 0 {
                 let tm = t + j as f64 * sub_dt;
@@ -500,7 +569,12 @@ pub fn simulate<T: Tracker + ?Sized>(
     let goals = goals
         .iter()
         .zip(&best)
-        .map(|(g, b)| GoalCheck { goal: *g, position_error_m: b.1, heading_error_rad: b.2, reached: b.0 <= 1.0 })
+        .map(|(g, b)| GoalCheck {
+            goal: *g,
+            position_error_m: b.1,
+            heading_error_rad: b.2,
+            reached: b.0 <= 1.0,
+        })
         .collect();
     Ok(RunReport {
         position: ErrorStats::of(&pos_err),
@@ -538,8 +612,17 @@ mod tests {
 
     #[test]
     fn arcs_are_exact() {
-        let s = SimSettings { time_constant_s: 1e-9, accel_mps2: 1e9, angular_accel_radps2: 1e9, ..SimSettings::default() };
-        let mut v = KinematicVehicle { pose: [0.0; 3], v: 0.2, w: 0.4 };
+        let s = SimSettings {
+            time_constant_s: 1e-9,
+            accel_mps2: 1e9,
+            angular_accel_radps2: 1e9,
+            ..SimSettings::default()
+        };
+        let mut v = KinematicVehicle {
+            pose: [0.0; 3],
+            v: 0.2,
+            w: 0.4,
+        };
         for _ in 0..1000 {
             v.step(0.2, 0.4, 1e-3, &s);
         }
@@ -557,6 +640,13 @@ mod tests {
         assert_eq!(xs, ys);
         let sd = (xs.iter().map(|p| p[0] * p[0]).sum::<f64>() / 1000.0).sqrt();
         assert!((sd - 0.01).abs() < 0.001, "{sd}");
-        assert_eq!(ErrorStats::of(&[3.0, 4.0]), ErrorStats { max: 4.0, mean: 3.5, rmse: 12.5f64.sqrt() });
+        assert_eq!(
+            ErrorStats::of(&[3.0, 4.0]),
+            ErrorStats {
+                max: 4.0,
+                mean: 3.5,
+                rmse: 12.5f64.sqrt()
+            }
+        );
     }
 }

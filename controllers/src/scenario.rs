@@ -19,14 +19,20 @@
 //! | [`Scheme::AstarMpc`] | raw A* at constant `v_c` ([`constant_speed_trajectory`]) | [`TrackingMpc`] |
 //! | [`Scheme::MpcMpc`] | smoothed + velocity-planned | [`TrackingMpc`] |
 //!
-//! All three run on the same [`SimSettings`] (lag, rate limits, seeded noise) and limits.
+//! All three run on the same [`SimSettings`] (lag, rate limits, seeded noise) and limits, and
+//! by default with the same lag-aware additions ([`ScenarioSettings::lag_aware`]: a lead of one
+//! time constant and a pose filter); [`ScenarioSettings::plain`] runs the paper's controllers
+//! as they are.
 
 use crate::astar;
 use crate::baselines::{constant_speed_trajectory, PidTracker, PidTrackingSettings, RawLeg};
+use crate::kinematic::VelocityResponse;
 use crate::kinematic::{simulate, RunReport, SimError, SimSettings};
 use crate::map::{InflatedGrid, MapError, Pose};
-use crate::smoothing::{smooth_free, smooth_on_map, SmoothStatus, SmoothingError, SmoothingSettings};
-use crate::tracking::{TrackingError, TrackingMpc, TrackingSettings};
+use crate::smoothing::{
+    smooth_free, smooth_on_map, SmoothStatus, SmoothingError, SmoothingSettings,
+};
+use crate::tracking::{PoseFilter, TrackingError, TrackingMpc, TrackingSettings};
 use crate::velocity::{self, Trajectory, VelocityError, VelocitySettings};
 use crate::warehouse::{self, PAPER_INFLATION_M};
 use agv_runtime::limits::KinematicLimits;
@@ -79,7 +85,16 @@ pub struct ScenarioSettings {
 }
 
 impl Default for ScenarioSettings {
+    /// The paper's planners and weights; the controllers with [`ScenarioSettings::lag_aware`].
     fn default() -> Self {
+        Self::plain().lag_aware()
+    }
+}
+
+impl ScenarioSettings {
+    /// The paper's controllers as they are: the MPC starts from the measured pose and applies
+    /// `u_0`; the PID feeds forward the reference at `t`.
+    pub fn plain() -> Self {
         Self {
             limits: KinematicLimits::default(),
             inflation_m: PAPER_INFLATION_M,
@@ -91,7 +106,36 @@ impl Default for ScenarioSettings {
             sim: SimSettings::default(),
         }
     }
+
+    /// All three trackers made aware of the vehicle's velocity response, the same way: a lead
+    /// of one time constant ([`TrackingSettings::lead_s`], the PID's feed-forward likewise), and
+    /// the [`PoseFilter`] with gain [`FILTER_GAIN`] on the measured pose (its response model
+    /// is the simulator's, [`run_scheme`] keeps them equal).
+    pub fn lag_aware(self) -> Self {
+        let pf = Some(PoseFilter {
+            gain: FILTER_GAIN,
+            response: VelocityResponse::of(&self.sim),
+            step_s: 0.005,
+        });
+        let lead = self.sim.time_constant_s;
+        Self {
+            tracking: TrackingSettings {
+                lead_s: lead,
+                pose_filter: pf,
+                ..self.tracking
+            },
+            pid: PidTrackingSettings {
+                lead_s: lead,
+                pose_filter: pf,
+                ..self.pid
+            },
+            ..self
+        }
+    }
 }
+
+/// Gain of the pose filter of [`ScenarioSettings::lag_aware`].
+pub const FILTER_GAIN: f64 = 0.3;
 
 /// Why the scenario could not run.
 #[derive(Debug, thiserror::Error)]
@@ -200,7 +244,9 @@ pub fn end_at_goal(mut states: Vec<[f64; 3]>, goal: [f64; 2]) -> Vec<[f64; 3]> {
         return states;
     }
     let d = |p: &[f64; 3]| (p[0] - goal[0]).hypot(p[1] - goal[1]);
-    let j = (n / 2..n).min_by(|&a, &b| d(&states[a]).total_cmp(&d(&states[b]))).unwrap_or(n - 1);
+    let j = (n / 2..n)
+        .min_by(|&a, &b| d(&states[a]).total_cmp(&d(&states[b])))
+        .unwrap_or(n - 1);
     states.truncate(j + 1);
     let off = [goal[0] - states[j][0], goal[1] - states[j][1]];
     let mut arc = 0.0;
@@ -246,7 +292,8 @@ pub fn plan_paper(settings: &ScenarioSettings) -> Result<PlannedScenario, Scenar
     let mut smoothed = Vec::new();
     let mut status = SmoothStatus::Smoothed;
     for (k, leg) in poses.windows(2).enumerate() {
-        let path = astar::plan(&grid, leg[0], leg[1]).map_err(|source| ScenarioError::Plan { leg: k, source })?;
+        let path = astar::plan(&grid, leg[0], leg[1])
+            .map_err(|source| ScenarioError::Plan { leg: k, source })?;
         let states = if path.points.len() >= 2 {
             let mut s = smooth_on_map(&path.points, &grid, &settings.smoothing)?;
             let mut how = LegSmoothing::Corridors(s.status);
@@ -273,10 +320,19 @@ pub fn plan_paper(settings: &ScenarioSettings) -> Result<PlannedScenario, Scenar
         all_poses.extend(states.iter().copied());
         all_poses.push(leg[1].to_array());
         smoothed.extend(states);
-        legs.push(RawLeg { start: leg[0], points: path.points, goal: leg[1] });
+        legs.push(RawLeg {
+            start: leg[0],
+            points: path.points,
+            goal: leg[1],
+        });
     }
     let mpc_reference = velocity::plan(&all_poses, &settings.limits, &settings.velocity)?;
-    let astar_reference = constant_speed_trajectory(&legs, settings.smoothing.v_c, &settings.limits, settings.velocity.angular_accel_radps2)?;
+    let astar_reference = constant_speed_trajectory(
+        &legs,
+        settings.smoothing.v_c,
+        &settings.limits,
+        settings.velocity.angular_accel_radps2,
+    )?;
     Ok(PlannedScenario {
         grid,
         footprint,
@@ -337,10 +393,25 @@ fn run_timed<T: crate::tracking::Tracker>(
     plan: &PlannedScenario,
     settings: &ScenarioSettings,
 ) -> Result<(RunReport, (f64, f64)), ScenarioError> {
-    let mut timed = Timed { inner: tracker, total: 0.0, max: 0.0, n: 0 };
+    let mut timed = Timed {
+        inner: tracker,
+        total: 0.0,
+        max: 0.0,
+        n: 0,
+    };
     let goals = [plan.poses[1], plan.poses[2]];
-    let report = simulate(&mut timed, &goals, Some(&plan.footprint), &settings.limits, &settings.sim)?;
-    let mean = if timed.n > 0 { timed.total / timed.n as f64 } else { 0.0 };
+    let report = simulate(
+        &mut timed,
+        &goals,
+        Some(&plan.footprint),
+        &settings.limits,
+        &settings.sim,
+    )?;
+    let mean = if timed.n > 0 {
+        timed.total / timed.n as f64
+    } else {
+        0.0
+    };
     Ok((report, (mean, timed.max)))
 }
 
@@ -348,11 +419,26 @@ fn run_timed<T: crate::tracking::Tracker>(
 ///
 /// # Errors
 /// [`ScenarioError`] for controller or simulator settings.
-pub fn run_scheme(plan: &PlannedScenario, scheme: Scheme, settings: &ScenarioSettings) -> Result<SchemeRun, ScenarioError> {
-    let tracking = TrackingSettings { limits: settings.limits, ..settings.tracking };
+pub fn run_scheme(
+    plan: &PlannedScenario,
+    scheme: Scheme,
+    settings: &ScenarioSettings,
+) -> Result<SchemeRun, ScenarioError> {
+    let response = VelocityResponse::of(&settings.sim);
+    let sync = |f: Option<PoseFilter>| f.map(|f| PoseFilter { response, ..f });
+    let tracking = TrackingSettings {
+        limits: settings.limits,
+        pose_filter: sync(settings.tracking.pose_filter),
+        ..settings.tracking
+    };
+    let pid = PidTrackingSettings {
+        limits: settings.limits,
+        pose_filter: sync(settings.pid.pose_filter),
+        ..settings.pid
+    };
     let (report, tick_time_us) = match scheme {
         Scheme::MpcPid => {
-            let mut c = PidTracker::new(plan.reference(scheme), PidTrackingSettings { limits: settings.limits, ..settings.pid })?;
+            let mut c = PidTracker::new(plan.reference(scheme), pid)?;
             run_timed(&mut c, plan, settings)?
         }
         Scheme::AstarMpc | Scheme::MpcMpc => {
@@ -360,15 +446,47 @@ pub fn run_scheme(plan: &PlannedScenario, scheme: Scheme, settings: &ScenarioSet
             run_timed(&mut c, plan, settings)?
         }
     };
-    Ok(SchemeRun { scheme, report, tick_time_us })
+    Ok(SchemeRun {
+        scheme,
+        report,
+        tick_time_us,
+    })
 }
 
 /// Plans the paper's scenario and runs all three schemes.
 ///
 /// # Errors
 /// As [`plan_paper`] and [`run_scheme`].
-pub fn run_paper(settings: &ScenarioSettings) -> Result<(PlannedScenario, Vec<SchemeRun>), ScenarioError> {
+pub fn run_paper(
+    settings: &ScenarioSettings,
+) -> Result<(PlannedScenario, Vec<SchemeRun>), ScenarioError> {
     let plan = plan_paper(settings)?;
-    let runs = Scheme::ALL.iter().map(|&s| run_scheme(&plan, s, settings)).collect::<Result<Vec<_>, _>>()?;
+    let runs = Scheme::ALL
+        .iter()
+        .map(|&s| run_scheme(&plan, s, settings))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok((plan, runs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn end_at_goal_cuts_overshoot_and_closes_gaps() {
+        // Runs 0.2 m past the goal at (1, 0.05): cut at the nearest state, ends at the goal.
+        let states: Vec<[f64; 3]> = (0..=24).map(|i| [0.05 * i as f64, 0.0, 0.0]).collect();
+        let out = end_at_goal(states.clone(), [1.0, 0.05]);
+        let last = *out.last().unwrap();
+        assert_eq!([last[0], last[1]], [1.0, 0.05]);
+        assert_eq!(out.len(), 21);
+        // The correction is blended in: the start is untouched, and no step turns sharply.
+        assert_eq!(out[0], states[0]);
+        assert!(out.windows(2).all(|w| (w[1][2] - w[0][2]).abs() < 0.05));
+        // Stops short: stretched to the goal.
+        let out = end_at_goal(states[..20].to_vec(), [1.0, 0.0]);
+        assert_eq!(out.last().unwrap()[..2], [1.0, 0.0]);
+        assert!(out.windows(2).all(|w| w[1][0] > w[0][0]));
+        assert_eq!(end_at_goal(vec![[0.0; 3]], [1.0, 1.0]), vec![[0.0; 3]]);
+    }
 }

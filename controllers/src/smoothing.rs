@@ -182,7 +182,12 @@ pub fn corridor_box(grid: &InflatedGrid, x: f64, y: f64, max_half_m: f64) -> Opt
     }
     let lo = g.cell_center(crate::map::Cell { col: c0, row: r0 });
     let hi = g.cell_center(crate::map::Cell { col: c1, row: r1 });
-    Some([lo[0].min(hi[0]), lo[0].max(hi[0]), lo[1].min(hi[1]), lo[1].max(hi[1])])
+    // One cell of margin (never past the waypoint itself): the states are only as exact as the
+    // capped SQP and the linearised constraints make them.
+    let m = res;
+    let (bx0, bx1) = (lo[0].min(hi[0]), lo[0].max(hi[0]));
+    let (by0, by1) = (lo[1].min(hi[1]), lo[1].max(hi[1]));
+    Some([(bx0 + m).min(x), (bx1 - m).max(x), (by0 + m).min(y), (by1 - m).max(y)])
 }
 
 /// Runs Algorithm 1 over any unicycle NMPC whose QP has horizon 20. `corridors[k]` (one per
@@ -280,6 +285,21 @@ pub fn smooth_free(path: &[[f64; 2]], settings: &SmoothingSettings) -> Result<Sm
 /// [`SmoothingError`] for a bad path or settings.
 pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
     check_settings(settings)?;
+    // With v_c at the speed limit the simulated vehicle lags the time-indexed waypoints at
+    // corners and leaves their corridors (the windows become infeasible); a slower reference
+    // keeps up. The geometry is what is kept: the velocity planner times the path afresh.
+    let mut last = None;
+    for f in [1.0, 0.75, 0.5] {
+        let s = smooth_on_map_at(path, grid, &SmoothingSettings { v_c: settings.v_c * f, ..*settings })?;
+        if s.status != SmoothStatus::OriginalKept {
+            return Ok(s);
+        }
+        last = Some(s);
+    }
+    Ok(last.expect("three attempts"))
+}
+
+fn smooth_on_map_at(path: &[[f64; 2]], grid: &InflatedGrid, settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
     let (refs, dt) = path_reference(path, settings.v_c)?;
     let original = || SmoothedPath {
         states: refs.clone(),
@@ -292,14 +312,21 @@ pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &Smoothin
     for r in &refs {
         match corridor_box(grid, r[0], r[1], settings.corridor_max_half_m) {
             Some(b) => boxes.push(b),
-            None => return Ok(original()),
+            None => {
+                if std::env::var_os("AGV_DEBUG_SMOOTH").is_some() {
+                    eprintln!("no corridor at ({}, {})", r[0], r[1]);
+                }
+                return Ok(original());
+            }
         }
     }
     // On a map the path only has to be smooth and free, not IPOPT-exact: a few SQP iterations
     // at moderate tolerances (the dense collision check below has the last word).
     let admm = AdmmSettings { eps_abs: 1e-6, eps_rel: 1e-6, max_iter: 600, ..realtime_admm_settings() };
     let qp = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &paper_input_set(H), admm)?;
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter.min(6), step_tol: 1e-5, exact_hessian: true, ..NmpcSettings::default() })?;
+    // Full Gauss-Newton steps: a line search on the cost alone would stop short of the
+    // corridor the QP step restores (the state rows are not in that merit function).
+    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter.min(6), step_tol: 1e-5, line_search: false, ..NmpcSettings::default() })?;
     let rows = [[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]; H];
     let mut bounds = [[f64::INFINITY; 4]; H];
     let out = run_windows(&mut nmpc, &refs, &dt, settings, |nm, k, hk| {
@@ -314,7 +341,12 @@ pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &Smoothin
         nm.qp_mut().set_state_rows(&rows, &bounds)
     })?;
     let xy: Vec<[f64; 2]> = out.states.iter().map(|s| [s[0], s[1]]).collect();
-    if !grid.check_polyline(&xy).is_collision_free() {
+    let check = grid.check_polyline(&xy);
+    if !check.is_collision_free() {
+        if std::env::var_os("AGV_DEBUG_SMOOTH").is_some() {
+            let worst = out.states.iter().zip(&boxes).map(|(s, b)| (b[0] - s[0]).max(s[0] - b[1]).max(b[2] - s[1]).max(s[1] - b[3])).fold(f64::NEG_INFINITY, f64::max);
+            eprintln!("collision at {:?}; largest box violation {worst:.4} m; status {:?}", check.first_collision, out.status);
+        }
         return Ok(original());
     }
     Ok(out)

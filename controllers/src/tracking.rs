@@ -34,12 +34,27 @@
 //! The last good plan, shifted to the current time: [`NmpcStart::Shifted`] when exactly one
 //! stage elapsed since a good solve, otherwise [`NmpcStart::Given`] with the plan shifted by the
 //! number of stages elapsed (the last stage repeated). A solve whose status is not
-//! [`SolveStatus::Solved`](agv_runtime::solver::SolveStatus) (its QP did not converge within
-//! the iteration cap, or a non-finite value) is not applied: the stage of the last good plan
-//! that covers `t` is applied instead and the command is flagged
-//! ([`TrackCommand::fallback`], counted in [`TrackingStats::fallbacks`]). Without any good
-//! plan the fallback is a stop. Budgets are iteration caps only (no time caps), so the same
-//! inputs give the same commands.
+//! [`SolveStatus::Solved`](agv_runtime::solver::SolveStatus) (with the default real-time
+//! iteration: its QP did not converge within FISTA's iteration cap; or a non-finite value) is
+//! not applied: the stage of the last good plan that covers `t` (plus the lead) is applied
+//! instead and the command is flagged ([`TrackCommand::fallback`], counted in
+//! [`TrackingStats::fallbacks`]). Past the end of that plan's horizon, or without any good plan,
+//! the fallback is a stop. Budgets are iteration caps only (no time caps), so the same inputs
+//! give the same commands. With [`NmpcMode::Sqp`] a solve is usable only when the SQP
+//! converged (`step_tol`): a capped SQP that stops at `max_sqp_iter` counts as a fallback, so
+//! choose `step_tol` accordingly (the NMPC's status does not tell an SQP cap from a QP cap).
+//!
+//! `du_0` of `equ:MPC_new` is taken against the input the last good plan scheduled for the
+//! stage before stage 0 (with no lead, the command applied last).
+//!
+//! # Beyond the paper (off by default)
+//! * [`TrackingSettings::lead_s`]: the vehicle's velocity follows its command with a lag
+//!   (a first-order response); applying the plan's input at `t + lead` rather than `u_0`
+//!   makes the vehicle drive the planned velocities on time instead of one time constant late.
+//! * [`TrackingSettings::pose_filter`]: a constant-gain observer ([`PoseFilter`]) between the
+//!   localisation and the MPC, dead-reckoning on the controller's own commands through the
+//!   vehicle's velocity response, so that i.i.d. localisation noise is not fed straight into
+//!   `z_0`.
 //!
 //! Every command is finally projected onto the limit set ([`project_command`]), so it is
 //! finite and satisfies [`KinematicLimits`] whatever the solver returned.
@@ -108,7 +123,10 @@ impl Default for TrackingSettings {
             tick_s: 0.05,
             timing: StepTiming::Uniform,
             min_first_step_s: 1e-3,
-            nmpc: NmpcSettings { mode: NmpcMode::RealTimeIteration, ..NmpcSettings::default() },
+            nmpc: NmpcSettings {
+                mode: NmpcMode::RealTimeIteration,
+                ..NmpcSettings::default()
+            },
             limits: KinematicLimits::default(),
             lead_s: 0.0,
             pose_filter: None,
@@ -133,7 +151,14 @@ pub struct PoseObserver {
 impl PoseObserver {
     /// An observer with no estimate yet.
     pub fn new(filter: Option<PoseFilter>) -> Self {
-        Self { filter, est: [0.0; 3], vel: [0.0; 2], cmd: [0.0; 2], t: 0.0, valid: false }
+        Self {
+            filter,
+            est: [0.0; 3],
+            vel: [0.0; 2],
+            cmd: [0.0; 2],
+            t: 0.0,
+            valid: false,
+        }
     }
 
     /// The pose to control from at time `t`: the measurement without a filter (or at the first
@@ -151,7 +176,8 @@ impl PoseObserver {
             let [mut v, mut w] = self.vel;
             while left > 1e-12 {
                 let h = left.min(f.step_s);
-                f.response.step(&mut self.est, &mut v, &mut w, self.cmd[0], self.cmd[1], h);
+                f.response
+                    .step(&mut self.est, &mut v, &mut w, self.cmd[0], self.cmd[1], h);
                 left -= h;
             }
             self.vel = [v, w];
@@ -194,12 +220,22 @@ impl TrackingSettings {
     /// # Errors
     /// [`TrackingError::BadSetting`] naming the first bad field.
     pub fn validate(&self) -> Result<(), TrackingError> {
-        let bad = |name, value, reason| Err(TrackingError::BadSetting { name, value, reason });
+        let bad = |name, value, reason| {
+            Err(TrackingError::BadSetting {
+                name,
+                value,
+                reason,
+            })
+        };
         if !(self.tick_s.is_finite() && self.tick_s > 0.0) {
             return bad("tick_s", self.tick_s, "must be finite and > 0");
         }
         if !(self.min_first_step_s.is_finite() && self.min_first_step_s > 0.0) {
-            return bad("min_first_step_s", self.min_first_step_s, "must be finite and > 0");
+            return bad(
+                "min_first_step_s",
+                self.min_first_step_s,
+                "must be finite and > 0",
+            );
         }
         if !(self.lead_s.is_finite() && self.lead_s >= 0.0) {
             return bad("lead_s", self.lead_s, "must be finite and >= 0");
@@ -212,16 +248,31 @@ impl TrackingSettings {
                 return bad("pose_filter.step_s", f.step_s, "must be finite and > 0");
             }
             let r = &f.response;
-            if ![r.time_constant_s, r.accel_mps2, r.angular_accel_radps2].iter().all(|x| x.is_finite() && *x > 0.0) {
-                return bad("pose_filter.response", r.time_constant_s, "must be finite and > 0");
+            if ![r.time_constant_s, r.accel_mps2, r.angular_accel_radps2]
+                .iter()
+                .all(|x| x.is_finite() && *x > 0.0)
+            {
+                return bad(
+                    "pose_filter.response",
+                    r.time_constant_s,
+                    "must be finite and > 0",
+                );
             }
         }
         let l = &self.limits;
-        if ![l.v_min, l.v_max, l.w_max, l.k_vw, l.v_lim].iter().all(|x| x.is_finite()) {
+        if ![l.v_min, l.v_max, l.w_max, l.k_vw, l.v_lim]
+            .iter()
+            .all(|x| x.is_finite())
+        {
             return bad("limits", f64::NAN, "must be finite");
         }
-        if !(l.v_min <= 0.0 && l.v_max >= 0.0 && l.w_max >= 0.0 && l.k_vw >= 0.0 && l.v_lim >= 0.0) {
-            return bad("limits", l.v_min, "need v_min <= 0 <= v_max and w_max, k_vw, v_lim >= 0");
+        if !(l.v_min <= 0.0 && l.v_max >= 0.0 && l.w_max >= 0.0 && l.k_vw >= 0.0 && l.v_lim >= 0.0)
+        {
+            return bad(
+                "limits",
+                l.v_min,
+                "need v_min <= 0 <= v_max and w_max, k_vw, v_lim >= 0",
+            );
         }
         Ok(())
     }
@@ -430,7 +481,11 @@ impl TrackingMpc {
                 for i in 0..HORIZON {
                     let j = k + 1 + i;
                     let (r, dt) = if j < s.len() && s[j].t > t {
-                        let dt = if i == 0 { (s[j].t - t).max(self.settings.min_first_step_s) } else { s[j].t - prev_t };
+                        let dt = if i == 0 {
+                            (s[j].t - t).max(self.settings.min_first_step_s)
+                        } else {
+                            s[j].t - prev_t
+                        };
                         (s[j], dt)
                     } else {
                         (*tr.last(), h)
@@ -527,7 +582,12 @@ impl TrackingMpc {
         self.stats.projections += usize::from(projected);
         self.stats.fallbacks += usize::from(fallback);
         self.u_prev = p;
-        TrackCommand { v: p[0], w: p[1], fallback, projected }
+        TrackCommand {
+            v: p[0],
+            w: p[1],
+            fallback,
+            projected,
+        }
     }
 }
 
@@ -546,7 +606,11 @@ impl Tracker for TrackingMpc {
         }
         let pose = &self.observer.update(t, pose);
         let k = self.fill_window(t, pose[2]);
-        let shift = if self.has_plan { self.stages_elapsed(t, k) } else { 0 };
+        let shift = if self.has_plan {
+            self.stages_elapsed(t, k)
+        } else {
+            0
+        };
         let start = if !self.has_plan {
             NmpcStart::Reference
         } else if shift == 1 && self.last_good {
@@ -556,13 +620,22 @@ impl Tracker for TrackingMpc {
             NmpcStart::Given(&self.warm)
         };
         let u_prev = self.u_prev;
-        let info = self.nmpc.solve(pose, &self.refs, &self.u_ref, &self.dt, Some(&u_prev), start);
+        let info = self.nmpc.solve(
+            pose,
+            &self.refs,
+            &self.u_ref,
+            &self.dt,
+            Some(&u_prev),
+            start,
+        );
         self.last_info = Some(info);
         self.stats.sqp_iterations += info.sqp_iterations;
         self.stats.qp_iterations += info.qp_iterations;
         self.stats.max_qp_iterations = self.stats.max_qp_iterations.max(info.qp_iterations);
         let u = self.nmpc.inputs();
-        let usable = info.status.is_usable() && info.objective.is_finite() && u.iter().all(|x| x.is_finite());
+        let usable = info.status.is_usable()
+            && info.objective.is_finite()
+            && u.iter().all(|x| x.is_finite());
         if usable {
             self.plan.copy_from_slice(u);
             self.plan_dt = self.dt;
@@ -615,7 +688,15 @@ mod tests {
     #[test]
     fn projection_lands_in_the_limit_set() {
         let l = KinematicLimits::default();
-        for (v, w) in [(0.5, 0.5), (0.4, 0.3), (-1.0, -2.0), (0.2, -0.39), (f64::NAN, 0.1), (0.3, f64::INFINITY), (0.1, 0.1)] {
+        for (v, w) in [
+            (0.5, 0.5),
+            (0.4, 0.3),
+            (-1.0, -2.0),
+            (0.2, -0.39),
+            (f64::NAN, 0.1),
+            (0.3, f64::INFINITY),
+            (0.1, 0.1),
+        ] {
             let [pv, pw] = project_command(&l, v, w);
             assert!(l.contains(pv, pw, 1e-12), "({v}, {w}) -> ({pv}, {pw})");
         }
@@ -629,7 +710,14 @@ mod tests {
     fn tracks_a_line_from_an_offset_in_both_timings() {
         let tr = line_trajectory();
         for timing in [StepTiming::Uniform, StepTiming::Waypoints] {
-            let mut c = TrackingMpc::new(&tr, TrackingSettings { timing, ..TrackingSettings::default() }).unwrap();
+            let mut c = TrackingMpc::new(
+                &tr,
+                TrackingSettings {
+                    timing,
+                    ..TrackingSettings::default()
+                },
+            )
+            .unwrap();
             let mut z = [0.0, 0.05, 0.0];
             let mut t = 0.0;
             let end = tr.duration() + 3.0;
@@ -658,8 +746,18 @@ mod tests {
         let u = c.tick(0.10, &[0.0, f64::INFINITY, 0.0]);
         assert!(u.fallback && u.v.is_finite() && u.w.is_finite());
         assert_eq!(c.stats().fallbacks, 2);
+        // The plan from t = 0.05 covers stage 1 at t = 0.10; past its horizon (1 s) a stop.
+        assert_eq!([u.v, u.w], [c.plan()[2], c.plan()[3]]);
+        let u = c.tick(1.2, &[f64::NAN; 3]);
+        assert!(u.fallback && u.v == 0.0 && u.w == 0.0);
         assert!(matches!(
-            TrackingMpc::new(&tr, TrackingSettings { tick_s: 0.0, ..TrackingSettings::default() }),
+            TrackingMpc::new(
+                &tr,
+                TrackingSettings {
+                    tick_s: 0.0,
+                    ..TrackingSettings::default()
+                }
+            ),
             Err(TrackingError::BadSetting { name: "tick_s", .. })
         ));
     }

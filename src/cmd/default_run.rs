@@ -56,7 +56,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     println!("  one RTI tick, warm : J = {:.10}  {:.1} us/tick\n", rinfo.objective, rti_us);
 
     // 2. The paper's task on the built-in map.
-    let grid = warehouse::paper_map().inflate(0.3).map_err(internal)?;
+    let grid = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).map_err(internal)?;
     let poses = warehouse::paper_poses();
     let planned = plan_poses(&grid, &poses.as_array(), 0.4)?;
     println!("Planning (built-in warehouse map, A -> B -> C)");

@@ -5,7 +5,9 @@
 //! (MPC + PID, A* + MPC, MPC + MPC) on the same kinematic simulator (20 Hz held commands,
 //! first-order velocity lag 0.1 s, rate limits 0.5 m/s^2 and 1 rad/s^2, seeded localisation
 //! noise 1 cm / 0.5 degrees), writes `DIR/<scheme>.csv` logs and `DIR/<scheme>_reference.csv`
-//! (the trajectory tracked), and prints JSON:
+//! (the trajectory tracked), and prints JSON. `schemes` holds the runs with the lag-aware
+//! trackers (lead of one time constant, pose filter; the same for all three), `plain` the
+//! paper's controllers as they are (logs `DIR/plain_<scheme>.csv`):
 //!
 //! ```text
 //! {"scenario": "paper", "seed": N, "planning": {...},
@@ -13,12 +15,13 @@
 //!                          "cross_track": {"e_max", "e_mean", "e_rmse"},
 //!                          "goals": [...], "goals_reached", "limit_violations",
 //!                          "fallbacks", "ticks", "collision_free", "min_clearance_m",
-//!                          "tick_time_us": {"mean", "max"}}, "astar_mpc": ..., "mpc_mpc": ...}}
+//!                          "tick_time_us": {"mean", "max"}}, "astar_mpc": ..., "mpc_mpc": ...},
+//!  "plain": {"mpc_pid": ..., "astar_mpc": ..., "mpc_mpc": ...}}
 //! ```
 
 use super::CliError;
-use agv_controllers::scenario::{run_scheme, plan_paper, ScenarioSettings, Scheme};
 use agv_controllers::kinematic::SimSettings;
+use agv_controllers::scenario::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::tracking::{StepTiming, TrackingSettings};
 use serde_json::{json, Value};
 use std::path::PathBuf;
@@ -61,64 +64,105 @@ fn stats(s: &agv_controllers::kinematic::ErrorStats) -> Value {
 /// [`CliError::Internal`] when planning or simulation fails.
 pub fn run(a: Args) -> Result<(), CliError> {
     if a.scenario != "paper" {
-        return Err(CliError::Input(format!("--scenario {}: unknown (known: paper)", a.scenario)));
+        return Err(CliError::Input(format!(
+            "--scenario {}: unknown (known: paper)",
+            a.scenario
+        )));
     }
     let timing = match a.timing {
         TimingArg::Uniform => StepTiming::Uniform,
         TimingArg::Waypoints => StepTiming::Waypoints,
     };
-    let settings = ScenarioSettings {
-        sim: SimSettings { seed: a.seed, ..SimSettings::default() },
-        tracking: TrackingSettings { timing, ..TrackingSettings::default() },
-        ..ScenarioSettings::default()
+    let plain = ScenarioSettings::plain();
+    let plain = ScenarioSettings {
+        sim: SimSettings {
+            seed: a.seed,
+            ..plain.sim
+        },
+        tracking: TrackingSettings {
+            timing,
+            ..plain.tracking
+        },
+        ..plain
     };
-    std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+    let settings = plain.lag_aware();
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
     let plan = plan_paper(&settings).map_err(|e| CliError::Internal(e.to_string()))?;
-    let write = |name: String, f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>| -> Result<(), CliError> {
+    let write = |name: String,
+                 f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>|
+     -> Result<(), CliError> {
         let path = a.out.join(&name);
-        let file = std::fs::File::create(&path).map_err(|e| CliError::Input(format!("--out: {}: {e}", path.display())))?;
-        f(std::io::BufWriter::new(file)).map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
+        let file = std::fs::File::create(&path)
+            .map_err(|e| CliError::Input(format!("--out: {}: {e}", path.display())))?;
+        f(std::io::BufWriter::new(file))
+            .map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
     };
-    let mut schemes = serde_json::Map::new();
-    for scheme in Scheme::ALL {
-        let run = run_scheme(&plan, scheme, &settings).map_err(|e| CliError::Internal(e.to_string()))?;
-        let r = &run.report;
-        write(format!("{}.csv", scheme.as_str()), &|w| r.write_csv(w))?;
-        write(format!("{}_reference.csv", scheme.as_str()), &|w| plan.reference(scheme).write_csv(w))?;
-        let goals: Vec<Value> = r
-            .goals
-            .iter()
-            .map(|g| {
-                json!({ "x": g.goal.x, "y": g.goal.y, "theta": g.goal.theta, "position_error_m": g.position_error_m,
-                        "heading_error_rad": g.heading_error_rad, "reached": g.reached })
-            })
-            .collect();
-        let mut entry = stats(&r.position);
-        let o = entry.as_object_mut().expect("object");
-        o.insert("cross_track".into(), stats(&r.cross_track));
-        o.insert("goals".into(), Value::Array(goals));
-        o.insert("goals_reached".into(), json!(r.goals_reached()));
-        o.insert("limit_violations".into(), json!(r.limit_violations + r.non_finite_commands));
-        o.insert("fallbacks".into(), json!(r.fallbacks));
-        o.insert("ticks".into(), json!(r.ticks));
-        o.insert("collision_free".into(), json!(r.collision_free));
-        o.insert("min_clearance_m".into(), json!(r.min_clearance_m));
-        o.insert("tick_time_us".into(), json!({ "mean": run.tick_time_us.0, "max": run.tick_time_us.1 }));
-        schemes.insert(scheme.as_str().into(), entry);
+    let mut groups = Vec::new();
+    for (prefix, settings) in [("", &settings), ("plain_", &plain)] {
+        let mut schemes = serde_json::Map::new();
+        for scheme in Scheme::ALL {
+            let run = run_scheme(&plan, scheme, settings)
+                .map_err(|e| CliError::Internal(e.to_string()))?;
+            let r = &run.report;
+            write(format!("{prefix}{}.csv", scheme.as_str()), &|w| {
+                r.write_csv(w)
+            })?;
+            if prefix.is_empty() {
+                write(format!("{}_reference.csv", scheme.as_str()), &|w| {
+                    plan.reference(scheme).write_csv(w)
+                })?;
+            }
+            let goals: Vec<Value> = r
+                .goals
+                .iter()
+                .map(|g| {
+                    json!({ "x": g.goal.x, "y": g.goal.y, "theta": g.goal.theta, "position_error_m": g.position_error_m,
+                            "heading_error_rad": g.heading_error_rad, "reached": g.reached })
+                })
+                .collect();
+            let mut entry = stats(&r.position);
+            let o = entry.as_object_mut().expect("object");
+            o.insert("cross_track".into(), stats(&r.cross_track));
+            o.insert("goals".into(), Value::Array(goals));
+            o.insert("goals_reached".into(), json!(r.goals_reached()));
+            o.insert(
+                "limit_violations".into(),
+                json!(r.limit_violations + r.non_finite_commands),
+            );
+            o.insert("fallbacks".into(), json!(r.fallbacks));
+            o.insert("ticks".into(), json!(r.ticks));
+            o.insert("collision_free".into(), json!(r.collision_free));
+            o.insert("min_clearance_m".into(), json!(r.min_clearance_m));
+            o.insert(
+                "tick_time_us".into(),
+                json!({ "mean": run.tick_time_us.0, "max": run.tick_time_us.1 }),
+            );
+            schemes.insert(scheme.as_str().into(), entry);
+        }
+        groups.push(Value::Object(schemes));
     }
+    let plain_schemes = groups.pop().expect("two groups");
+    let schemes = groups.pop().expect("two groups");
     let out = json!({
         "scenario": "paper",
         "seed": a.seed,
         "timing": format!("{timing:?}").to_lowercase(),
         "planning": {
             "smoothing_status": plan.smoothing_status.as_str(),
+            "leg_smoothing": plan.smoothing.iter().map(|l| l.as_str()).collect::<Vec<_>>(),
+            "footprint_radius_m": plan.footprint.radius_m(),
             "planning_time_ms": plan.planning_time_ms,
             "mpc_reference_duration_s": plan.mpc_reference.duration(),
             "astar_reference_duration_s": plan.astar_reference.duration(),
             "length_m": plan.mpc_reference.length_m(),
         },
-        "schemes": Value::Object(schemes),
+        "schemes": schemes,
+        "plain": plain_schemes,
     });
-    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?
+    );
     Ok(())
 }

@@ -557,6 +557,11 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
             for j in 0..n {
                 self.sol[j] = self.d[j] * self.x[j];
             }
+            // ADMM's x is feasible only to its tolerance; the inputs a vehicle receives must
+            // satisfy the limits exactly, so project them (a change of the order of the residual).
+            for (set, u) in self.sets.iter().zip(self.sol.chunks_exact_mut(NU)) {
+                set.project(u);
+            }
             self.y_sol.copy_from_slice(&self.y);
             self.has_solution = true;
         }

@@ -1,0 +1,208 @@
+//! Table I (`tab:tracking_error`) on the kinematic simulator: the paper's scenario (A to B, back
+//! to C) with the three schemes on the same simulator (held 20 Hz commands, 0.1 s velocity lag,
+//! rate limits, seeded 1 cm / 0.5 degree localisation noise).
+//!
+//! Bounds are 1.5x the figures measured with seed 1 (`agv simulate --seed 1`; the larger of the
+//! dev and release profiles, whose floating-point differences change whether the corridor
+//! smoothing of leg A-B succeeds), and the paper's MPC + MPC figures (0.028 / 0.008 / 0.011 m)
+//! must be beaten.
+
+use agv_controllers::kinematic::{wrap_angle, RunReport, SimSettings};
+use agv_controllers::scenario::{
+    plan_paper, run_scheme, LegSmoothing, PlannedScenario, ScenarioSettings, Scheme,
+};
+use agv_runtime::limits::KinematicLimits;
+use std::sync::OnceLock;
+
+struct Table {
+    plan: PlannedScenario,
+    lag_aware: Vec<RunReport>,
+    plain: Vec<RunReport>,
+}
+
+fn table() -> &'static Table {
+    static T: OnceLock<Table> = OnceLock::new();
+    T.get_or_init(|| {
+        let s = ScenarioSettings::default();
+        let plan = plan_paper(&s).expect("the paper's scenario plans");
+        let run = |s: &ScenarioSettings| Scheme::ALL.iter().map(|&k| run_scheme(&plan, k, s).unwrap().report).collect::<Vec<_>>();
+        let lag_aware = run(&s);
+        let plain = run(&ScenarioSettings::plain());
+        for (name, rows) in [("lag-aware", &lag_aware), ("plain", &plain)] {
+            for (k, r) in Scheme::ALL.iter().zip(rows) {
+                println!(
+                    "{name:9} {:9} e_max {:.4} e_mean {:.4} e_rmse {:.4} | cross {:.4} {:.4} {:.4} | goals {} fallbacks {}",
+                    k.as_str(), r.position.max, r.position.mean, r.position.rmse, r.cross_track.max, r.cross_track.mean, r.cross_track.rmse,
+                    r.goals_reached(), r.fallbacks
+                );
+            }
+        }
+        Table { plan, lag_aware, plain }
+    })
+}
+
+fn report(rows: &[RunReport], s: Scheme) -> &RunReport {
+    &rows[Scheme::ALL.iter().position(|&k| k == s).unwrap()]
+}
+
+#[test]
+fn mpc_mpc_is_best_on_e_max_and_e_rmse() {
+    let t = table();
+    for rows in [&t.lag_aware, &t.plain] {
+        let best = report(rows, Scheme::MpcMpc);
+        for other in [Scheme::MpcPid, Scheme::AstarMpc] {
+            let o = report(rows, other);
+            assert!(
+                best.position.max < o.position.max,
+                "{other:?}: e_max {} vs {}",
+                o.position.max,
+                best.position.max
+            );
+            assert!(
+                best.position.rmse < o.position.rmse,
+                "{other:?}: e_rmse {} vs {}",
+                o.position.rmse,
+                best.position.rmse
+            );
+            assert!(
+                best.position.mean < o.position.mean,
+                "{other:?}: e_mean {} vs {}",
+                o.position.mean,
+                best.position.mean
+            );
+        }
+    }
+}
+
+#[test]
+fn mpc_mpc_beats_the_paper() {
+    let r = report(&table().lag_aware, Scheme::MpcMpc);
+    // Measured (seed 1): 0.0077 / 0.0047 / 0.0051 m; cross-track 0.0077 / 0.0026 / 0.0033 m.
+    let (e_max, e_mean, e_rmse) = (r.position.max, r.position.mean, r.position.rmse);
+    assert!(
+        e_max < 0.028 && e_mean < 0.008 && e_rmse < 0.011,
+        "{e_max} {e_mean} {e_rmse}"
+    );
+    assert!(
+        e_max <= 1.5 * 0.0077 && e_mean <= 1.5 * 0.0047 && e_rmse <= 1.5 * 0.0051,
+        "{e_max} {e_mean} {e_rmse}"
+    );
+    assert!(
+        r.cross_track.max <= 1.5 * 0.0077 && r.cross_track.rmse <= 1.5 * 0.0033,
+        "{:?}",
+        r.cross_track
+    );
+    assert!(r.goals_reached(), "{:?}", r.goals);
+    assert_eq!(r.fallbacks, 0);
+    // The paper's controller without the lag-aware additions, on the same simulator.
+    let p = report(&table().plain, Scheme::MpcMpc);
+    assert!(
+        p.position.max <= 1.5 * 0.0335
+            && p.position.mean <= 1.5 * 0.0169
+            && p.position.rmse <= 1.5 * 0.0181,
+        "{:?}",
+        p.position
+    );
+    assert!(p.goals_reached(), "{:?}", p.goals);
+}
+
+#[test]
+fn every_command_within_the_limits() {
+    let lim = KinematicLimits::default();
+    let t = table();
+    for r in t.lag_aware.iter().chain(&t.plain) {
+        assert_eq!((r.limit_violations, r.non_finite_commands), (0, 0));
+        for row in &r.log {
+            let [v, w] = row.command;
+            assert!(v.is_finite() && w.is_finite());
+            assert!(
+                v >= lim.v_min - 1e-12 && v <= lim.v_max + 1e-12,
+                "speed {v} at {}",
+                row.t
+            );
+            assert!(w.abs() <= lim.w_max + 1e-12, "turn rate {w} at {}", row.t);
+            assert!(
+                v.abs() + lim.k_vw * w.abs() <= lim.v_lim + 1e-12,
+                "diamond ({v}, {w}) at {}",
+                row.t
+            );
+        }
+    }
+    // The references too.
+    t.plan.mpc_reference.check_limits(&lim, 1e-9).unwrap();
+    t.plan.astar_reference.check_limits(&lim, 1e-9).unwrap();
+}
+
+#[test]
+fn driven_path_is_collision_free() {
+    let t = table();
+    // The smoothed legs are collision-free against the footprint grid (the corridor smoothing
+    // when it succeeds, else the checked corridor-free one).
+    assert!(
+        t.plan
+            .smoothing
+            .iter()
+            .all(|s| *s != LegSmoothing::Original),
+        "{:?}",
+        t.plan.smoothing
+    );
+    assert!(t
+        .plan
+        .footprint
+        .check_polyline(&t.plan.smoothed)
+        .is_collision_free());
+    for rows in [&t.lag_aware, &t.plain] {
+        let r = report(rows, Scheme::MpcMpc);
+        assert!(r.collision_free, "min clearance {}", r.min_clearance_m);
+        assert!(
+            r.min_clearance_m > t.plan.footprint.radius_m(),
+            "{}",
+            r.min_clearance_m
+        );
+    }
+    // Independently: every logged true pose is free in the footprint grid.
+    let r = report(&t.lag_aware, Scheme::MpcMpc);
+    let xy: Vec<[f64; 2]> = r.log.iter().map(|row| [row.pose[0], row.pose[1]]).collect();
+    assert!(t.plan.footprint.check_polyline(&xy).is_collision_free());
+}
+
+#[test]
+fn goals_are_reached_with_set_headings() {
+    let r = report(&table().lag_aware, Scheme::MpcMpc);
+    let p = table().plan.poses;
+    assert_eq!(r.goals.len(), 2);
+    for (g, want) in r.goals.iter().zip([p[1], p[2]]) {
+        assert_eq!(g.goal, want);
+        assert!(
+            g.position_error_m <= 0.05 && g.heading_error_rad <= 0.05,
+            "{g:?}"
+        );
+    }
+    let last = r.log.last().unwrap().pose;
+    assert!(
+        (last[0] - p[2].x).hypot(last[1] - p[2].y) <= 0.05
+            && wrap_angle(last[2] - p[2].theta).abs() <= 0.05,
+        "{last:?}"
+    );
+}
+
+#[test]
+fn same_seed_same_run_other_seed_other_run() {
+    let t = table();
+    let s = ScenarioSettings::default();
+    let again = run_scheme(&t.plan, Scheme::MpcMpc, &s).unwrap().report;
+    assert_eq!(&again, report(&t.lag_aware, Scheme::MpcMpc));
+    let other = ScenarioSettings {
+        sim: SimSettings { seed: 2, ..s.sim },
+        ..s
+    }
+    .lag_aware();
+    let r2 = run_scheme(&t.plan, Scheme::MpcMpc, &other).unwrap().report;
+    assert_ne!(r2.position, again.position);
+    // Another seed still beats the paper.
+    assert!(
+        r2.position.max < 0.028 && r2.position.mean < 0.008 && r2.position.rmse < 0.011,
+        "{:?}",
+        r2.position
+    );
+}

@@ -12,12 +12,14 @@
 //!
 //! Every timed configuration's accuracy is printed once (max |U - U*| against a tight solve).
 
-use agv_controllers::solvers::{paper_input_set, realtime_admm_settings, realtime_fista_settings, TrackingFixture};
+use agv_controllers::solvers::{
+    paper_input_set, realtime_admm_settings, realtime_fista_settings, TrackingFixture,
+};
 use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings, NmpcStart};
 use agv_runtime::solver::{AdmmQp, Condenser, FistaQp, FistaSettings, LtvQp, WarmStart};
 use criterion::{criterion_group, criterion_main, Criterion};
-use std::hint::black_box;
 use mpc_codegen::condensed_mpc;
+use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 #[condensed_mpc(states = 3, inputs = 2, horizon = 10, solver = fista, input_rows = 2, q = [1.0, 1.0, 0.01], r = [0.5, 0.023], s = [0.1, 0.05])]
@@ -48,17 +50,36 @@ struct Qp {
 
 fn condensed(fx: &TrackingFixture, k: usize, z0: &[f64; 3]) -> Qp {
     let h = fx.horizon;
-    let mut s = FistaQp::<3, 2>::new(h, Fista20::default_weights(), &paper_input_set(h), FistaSettings { eps_abs: 1e-13, max_iter: 200_000, ..FistaSettings::default() }).unwrap();
+    let mut s = FistaQp::<3, 2>::new(
+        h,
+        Fista20::default_weights(),
+        &paper_input_set(h),
+        FistaSettings {
+            eps_abs: 1e-13,
+            max_iter: 200_000,
+            ..FistaSettings::default()
+        },
+    )
+    .unwrap();
     let (a, b, c) = fx.linearised(k);
     s.update_model(&a, &b, &c).unwrap();
     let u_ref = fx.u_ref();
     let info = s.solve(z0, &fx.refs(k), &u_ref, None, WarmStart::Cold);
     assert!(info.status.is_usable());
-    Qp { p: s.hessian_in_use().to_vec(), q: s.linear_term().to_vec(), c0: s.constant_term(), u_ref, u_star: s.solution().to_vec() }
+    Qp {
+        p: s.hessian_in_use().to_vec(),
+        q: s.linear_term().to_vec(),
+        c0: s.constant_term(),
+        u_ref,
+        u_star: s.solution().to_vec(),
+    }
 }
 
 fn max_err(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 fn bench_fista(c: &mut Criterion, name: &str, mut s: FistaQp<3, 2>, h: usize) {
@@ -66,8 +87,15 @@ fn bench_fista(c: &mut Criterion, name: &str, mut s: FistaQp<3, 2>, h: usize) {
     let qp = condensed(&fx, 0, &fx.z0);
     s.load_qp(&qp.p, &qp.q, qp.c0).unwrap();
     let info = s.solve_qp(WarmStart::Given(&qp.u_ref));
-    eprintln!("accuracy {name}: {:?}, {} iterations, max|U-U*| = {:.2e}", info.status, info.iterations, max_err(s.solution(), &qp.u_star));
-    c.bench_function(name, |bch| bch.iter(|| black_box(s.solve_qp(WarmStart::Given(black_box(&qp.u_ref))))));
+    eprintln!(
+        "accuracy {name}: {:?}, {} iterations, max|U-U*| = {:.2e}",
+        info.status,
+        info.iterations,
+        max_err(s.solution(), &qp.u_star)
+    );
+    c.bench_function(name, |bch| {
+        bch.iter(|| black_box(s.solve_qp(WarmStart::Given(black_box(&qp.u_ref)))))
+    });
 }
 
 fn bench_admm(c: &mut Criterion, name: &str, mut s: AdmmQp<3, 2>, h: usize) {
@@ -75,8 +103,15 @@ fn bench_admm(c: &mut Criterion, name: &str, mut s: AdmmQp<3, 2>, h: usize) {
     let qp = condensed(&fx, 0, &fx.z0);
     s.load_qp(&qp.p, &qp.q, qp.c0).unwrap();
     let info = s.solve_qp(WarmStart::Given(&qp.u_ref));
-    eprintln!("accuracy {name}: {:?}, {} iterations, max|U-U*| = {:.2e}", info.status, info.iterations, max_err(s.solution(), &qp.u_star));
-    c.bench_function(name, |bch| bch.iter(|| black_box(s.solve_qp(WarmStart::Given(black_box(&qp.u_ref))))));
+    eprintln!(
+        "accuracy {name}: {:?}, {} iterations, max|U-U*| = {:.2e}",
+        info.status,
+        info.iterations,
+        max_err(s.solution(), &qp.u_star)
+    );
+    c.bench_function(name, |bch| {
+        bch.iter(|| black_box(s.solve_qp(WarmStart::Given(black_box(&qp.u_ref)))))
+    });
 }
 
 fn bench_condense(c: &mut Criterion, h: usize) {
@@ -87,22 +122,55 @@ fn bench_condense(c: &mut Criterion, h: usize) {
     let mut q = vec![0.0; 2 * h];
     c.bench_function(&format!("condense/H{h}"), |bch| {
         bch.iter(|| {
-            cd.update_model(black_box(&a), black_box(&b), black_box(&cc)).unwrap();
+            cd.update_model(black_box(&a), black_box(&b), black_box(&cc))
+                .unwrap();
             black_box(cd.gradient(&fx.z0, &refs, &u_ref, None, &mut q))
         })
     });
-    let mut s = FistaQp::<3, 2>::new(h, Fista20::default_weights(), &paper_input_set(h), realtime_fista_settings()).unwrap();
-    c.bench_function(&format!("setup/fista/H{h}"), |bch| bch.iter(|| s.update_model(black_box(&a), black_box(&b), black_box(&cc)).unwrap()));
+    let mut s = FistaQp::<3, 2>::new(
+        h,
+        Fista20::default_weights(),
+        &paper_input_set(h),
+        realtime_fista_settings(),
+    )
+    .unwrap();
+    c.bench_function(&format!("setup/fista/H{h}"), |bch| {
+        bch.iter(|| {
+            s.update_model(black_box(&a), black_box(&b), black_box(&cc))
+                .unwrap()
+        })
+    });
 }
 
 fn bench_nmpc<S: LtvQp<3, 2>>(c: &mut Criterion, h: usize, qp: S) {
     let fx = TrackingFixture::new(h, 0);
     let dt = vec![fx.dt; h];
     let (refs, u_ref) = (fx.refs(0), fx.u_ref());
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { step_tol: 1e-7, ..NmpcSettings::default() }).unwrap();
+    let mut nmpc = Nmpc::new(
+        qp,
+        NmpcSettings {
+            step_tol: 1e-7,
+            ..NmpcSettings::default()
+        },
+    )
+    .unwrap();
     let info = nmpc.solve(&fx.z0, &refs, &u_ref, &dt, None, NmpcStart::Reference);
-    eprintln!("nmpc/tracking/H{h}: {:?}, {} SQP, {} QP iterations, J = {:.10}", info.status, info.sqp_iterations, info.qp_iterations, info.objective);
-    c.bench_function(&format!("nmpc/tracking/H{h}"), |bch| bch.iter(|| black_box(nmpc.solve(&fx.z0, black_box(&refs), &u_ref, &dt, None, NmpcStart::Reference))));
+    eprintln!(
+        "nmpc/tracking/H{h}: {:?}, {} SQP, {} QP iterations, J = {:.10}",
+        info.status, info.sqp_iterations, info.qp_iterations, info.objective
+    );
+    c.bench_function(&format!("nmpc/tracking/H{h}"), |bch| {
+        bch.iter(|| {
+            black_box(nmpc.solve(
+                &fx.z0,
+                black_box(&refs),
+                &u_ref,
+                &dt,
+                None,
+                NmpcStart::Reference,
+            ))
+        })
+    });
 }
 
 fn warm_sequence(c: &mut Criterion) {
@@ -112,13 +180,22 @@ fn warm_sequence(c: &mut Criterion) {
     let fx = TrackingFixture::new(h, steps + 1);
     let mut models = Vec::new();
     let mut z0 = fx.z0;
-    let mut s = Fista20::new(Fista20::default_weights(), &paper_input_set(h), realtime_fista_settings()).unwrap();
+    let mut s = Fista20::new(
+        Fista20::default_weights(),
+        &paper_input_set(h),
+        realtime_fista_settings(),
+    )
+    .unwrap();
     let mut worst: f64 = 0.0;
     let mut iters = 0;
     for k in 0..steps {
         let qp = condensed(&fx, k, &z0);
         s.inner_mut().load_qp(&qp.p, &qp.q, qp.c0).unwrap();
-        let info = s.inner_mut().solve_qp(if k == 0 { WarmStart::Given(&qp.u_ref) } else { WarmStart::Shifted });
+        let info = s.inner_mut().solve_qp(if k == 0 {
+            WarmStart::Given(&qp.u_ref)
+        } else {
+            WarmStart::Shifted
+        });
         iters += info.iterations;
         worst = worst.max(max_err(s.inner().solution(), &qp.u_star));
         let u0 = s.first_input();
@@ -137,7 +214,11 @@ fn warm_sequence(c: &mut Criterion) {
                     s.inner_mut().reset_warm_start();
                 }
                 let t = Instant::now();
-                let info = s.inner_mut().solve_qp(if k == 0 { WarmStart::Given(&m.u_ref) } else { WarmStart::Shifted });
+                let info = s.inner_mut().solve_qp(if k == 0 {
+                    WarmStart::Given(&m.u_ref)
+                } else {
+                    WarmStart::Shifted
+                });
                 let _ = black_box(info);
                 total += t.elapsed();
             }
@@ -147,7 +228,19 @@ fn warm_sequence(c: &mut Criterion) {
     // One RTI tick: linearise + condense + solve, warm, along the same closed loop.
     let dt = vec![fx.dt; h];
     let u_ref = fx.u_ref();
-    let mut rti = Nmpc::new(Fista20::new(Fista20::default_weights(), &paper_input_set(h), realtime_fista_settings()).unwrap(), NmpcSettings { mode: NmpcMode::RealTimeIteration, ..NmpcSettings::default() }).unwrap();
+    let mut rti = Nmpc::new(
+        Fista20::new(
+            Fista20::default_weights(),
+            &paper_input_set(h),
+            realtime_fista_settings(),
+        )
+        .unwrap(),
+        NmpcSettings {
+            mode: NmpcMode::RealTimeIteration,
+            ..NmpcSettings::default()
+        },
+    )
+    .unwrap();
     let refs: Vec<Vec<f64>> = (0..steps).map(|k| fx.refs(k)).collect();
     let mut z = fx.z0;
     let mut k = 0;
@@ -201,10 +294,21 @@ fn clarabel_qp(c: &mut Criterion, h: usize) {
     }
     let a = CscMatrix::new_from_triplets(row, n, ai, aj, av);
     let cones = [SupportedConeT::NonnegativeConeT(row)];
-    let settings = DefaultSettingsBuilder::default().verbose(false).tol_gap_abs(1e-9).tol_gap_rel(1e-9).tol_feas(1e-9).build().unwrap();
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-9)
+        .tol_gap_rel(1e-9)
+        .tol_feas(1e-9)
+        .build()
+        .unwrap();
     let mut solver = DefaultSolver::new(&p, &qp.q, &a, &b, &cones, settings).unwrap();
     solver.solve();
-    eprintln!("accuracy clarabel/H{h}: {:?}, {} iterations, max|U-U*| = {:.2e}", solver.solution.status, solver.solution.iterations, max_err(&solver.solution.x, &qp.u_star));
+    eprintln!(
+        "accuracy clarabel/H{h}: {:?}, {} iterations, max|U-U*| = {:.2e}",
+        solver.solution.status,
+        solver.solution.iterations,
+        max_err(&solver.solution.x, &qp.u_star)
+    );
     c.bench_function(&format!("clarabel/H{h}"), |bch| bch.iter(|| solver.solve()));
 }
 
@@ -214,7 +318,9 @@ fn osqp_qp(c: &mut Criterion, h: usize) {
     let fx = TrackingFixture::new(h, 0);
     let qp = condensed(&fx, 0, &fx.z0);
     let n = 2 * h;
-    let pd: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| qp.p[j * n + i]).collect()).collect();
+    let pd: Vec<Vec<f64>> = (0..n)
+        .map(|i| (0..n).map(|j| qp.p[j * n + i]).collect())
+        .collect();
     let p = CscMatrix::from(&pd).into_upper_tri();
     let mut ad = vec![vec![0.0; n]; n + 2 * h];
     let (mut l, mut u) = (vec![], vec![]);
@@ -238,10 +344,17 @@ fn osqp_qp(c: &mut Criterion, h: usize) {
         }
     }
     let a = CscMatrix::from(&ad);
-    let settings = Settings::default().eps_abs(1e-6).eps_rel(1e-6).polish(true).verbose(false);
+    let settings = Settings::default()
+        .eps_abs(1e-6)
+        .eps_rel(1e-6)
+        .polish(true)
+        .verbose(false);
     let mut prob = Problem::new(p, &qp.q, a, &l, &u, &settings).expect("osqp setup");
     let x = prob.solve().x().map(|x| x.to_vec()).unwrap_or_default();
-    eprintln!("accuracy osqp/H{h}: max|U-U*| = {:.2e}", max_err(&x, &qp.u_star));
+    eprintln!(
+        "accuracy osqp/H{h}: max|U-U*| = {:.2e}",
+        max_err(&x, &qp.u_star)
+    );
     c.bench_function(&format!("osqp/H{h}"), |bch| {
         bch.iter(|| {
             prob.warm_start_x(&qp.u_ref);
@@ -254,15 +367,55 @@ fn engine(c: &mut Criterion) {
     let set = |h| paper_input_set(h);
     let w = Fista20::default_weights();
     let fs = realtime_fista_settings;
-    bench_fista(c, "qp/fista/H10", Fista10::new(w, &set(10), fs()).unwrap().into_inner(), 10);
-    bench_fista(c, "qp/fista/H20", Fista20::new(w, &set(20), fs()).unwrap().into_inner(), 20);
-    bench_fista(c, "qp/fista/H40", Fista40::new(w, &set(40), fs()).unwrap().into_inner(), 40);
-    bench_fista(c, "qp/fista/H80", Fista80::new(w, &set(80), fs()).unwrap().into_inner(), 80);
+    bench_fista(
+        c,
+        "qp/fista/H10",
+        Fista10::new(w, &set(10), fs()).unwrap().into_inner(),
+        10,
+    );
+    bench_fista(
+        c,
+        "qp/fista/H20",
+        Fista20::new(w, &set(20), fs()).unwrap().into_inner(),
+        20,
+    );
+    bench_fista(
+        c,
+        "qp/fista/H40",
+        Fista40::new(w, &set(40), fs()).unwrap().into_inner(),
+        40,
+    );
+    bench_fista(
+        c,
+        "qp/fista/H80",
+        Fista80::new(w, &set(80), fs()).unwrap().into_inner(),
+        80,
+    );
     let as_ = realtime_admm_settings;
-    bench_admm(c, "qp/admm/H10", Admm10::new(w, &set(10), as_()).unwrap().into_inner(), 10);
-    bench_admm(c, "qp/admm/H20", Admm20::new(w, &set(20), as_()).unwrap().into_inner(), 20);
-    bench_admm(c, "qp/admm/H40", Admm40::new(w, &set(40), as_()).unwrap().into_inner(), 40);
-    bench_admm(c, "qp/admm/H80", Admm80::new(w, &set(80), as_()).unwrap().into_inner(), 80);
+    bench_admm(
+        c,
+        "qp/admm/H10",
+        Admm10::new(w, &set(10), as_()).unwrap().into_inner(),
+        10,
+    );
+    bench_admm(
+        c,
+        "qp/admm/H20",
+        Admm20::new(w, &set(20), as_()).unwrap().into_inner(),
+        20,
+    );
+    bench_admm(
+        c,
+        "qp/admm/H40",
+        Admm40::new(w, &set(40), as_()).unwrap().into_inner(),
+        40,
+    );
+    bench_admm(
+        c,
+        "qp/admm/H80",
+        Admm80::new(w, &set(80), as_()).unwrap().into_inner(),
+        80,
+    );
     for h in [10, 20, 40, 80] {
         bench_condense(c, h);
     }

@@ -40,7 +40,11 @@ fn model(k: usize) -> Model {
     for i in 0..H {
         let th = 0.01 * (i + k) as f64;
         let (s, co) = th.sin_cos();
-        a[i] = [[1.0, 0.0, -0.02 * s], [0.0, 1.0, 0.02 * co], [0.0, 0.0, 1.0]];
+        a[i] = [
+            [1.0, 0.0, -0.02 * s],
+            [0.0, 1.0, 0.02 * co],
+            [0.0, 0.0, 1.0],
+        ];
         b[i] = [[0.05 * co, 0.0], [0.05 * s, 0.0], [0.0, 0.05]];
         c[i] = [0.02 * th * s, -0.02 * th * co, 0.0];
     }
@@ -51,11 +55,39 @@ fn model(k: usize) -> Model {
 fn no_allocation_in_update_and_solve() {
     let limits = KinematicLimits::default();
     let set = InputSet::from_limits(H, &limits);
-    let mut fista = UnicycleFista20::new(UnicycleFista20::default_weights(), &set, FistaSettings::default()).unwrap();
-    let mut admm = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &set, AdmmSettings { max_iter: 200, ..AdmmSettings::default() }).unwrap();
-    let rows = [[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]; H];
-    let mut nmpc = Nmpc::new(UnicycleFista20::new(UnicycleFista20::default_weights(), &set, FistaSettings::default()).unwrap(), NmpcSettings::default()).unwrap();
-    let refs: [[f64; 3]; H] = std::array::from_fn(|i| [0.02 * (i + 1) as f64, 0.001 * i as f64, 0.01 * i as f64]);
+    let mut fista = UnicycleFista20::new(
+        UnicycleFista20::default_weights(),
+        &set,
+        FistaSettings::default(),
+    )
+    .unwrap();
+    let mut admm = UnicycleCorridorAdmm20::new(
+        UnicycleCorridorAdmm20::default_weights(),
+        &set,
+        AdmmSettings {
+            max_iter: 200,
+            ..AdmmSettings::default()
+        },
+    )
+    .unwrap();
+    let rows = [[
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+    ]; H];
+    let mut nmpc = Nmpc::new(
+        UnicycleFista20::new(
+            UnicycleFista20::default_weights(),
+            &set,
+            FistaSettings::default(),
+        )
+        .unwrap(),
+        NmpcSettings::default(),
+    )
+    .unwrap();
+    let refs: [[f64; 3]; H] =
+        std::array::from_fn(|i| [0.02 * (i + 1) as f64, 0.001 * i as f64, 0.01 * i as f64]);
     let u_ref = [[0.4, 0.25]; H];
     let refs_flat: Vec<f64> = refs.as_flattened().to_vec();
     let u_ref_flat: Vec<f64> = u_ref.as_flattened().to_vec();
@@ -64,19 +96,41 @@ fn no_allocation_in_update_and_solve() {
     for k in 0..1000 {
         let (a, b, c) = model(k);
         fista.update_model(&a, &b, &c).unwrap();
-        let warm = if k % 2 == 0 { WarmStart::Shifted } else { WarmStart::Cold };
+        let warm = if k % 2 == 0 {
+            WarmStart::Shifted
+        } else {
+            WarmStart::Cold
+        };
         let info = fista.solve(&[0.05, -0.03, 0.05], &refs, &u_ref, Some(&[0.3, 0.1]), warm);
         assert!(info.objective.is_finite());
         let bounds = [[1.0 + 0.001 * k as f64, 1.0, 1.0, 1.0]; H];
         admm.set_state_rows(&rows, &bounds).unwrap();
         admm.update_model(&a, &b, &c).unwrap();
-        let info = admm.solve(&[0.05, -0.03, 0.05], &refs, &u_ref, None, WarmStart::Previous);
+        let info = admm.solve(
+            &[0.05, -0.03, 0.05],
+            &refs,
+            &u_ref,
+            None,
+            WarmStart::Previous,
+        );
         assert!(info.objective.is_finite());
         if k % 10 == 0 {
-            let info = nmpc.solve(&[0.05, -0.03, 0.05], &refs_flat, &u_ref_flat, &dt, None, NmpcStart::Shifted);
+            let info = nmpc.solve(
+                &[0.05, -0.03, 0.05],
+                &refs_flat,
+                &u_ref_flat,
+                &dt,
+                None,
+                NmpcStart::Shifted,
+            );
             assert!(info.objective.is_finite());
         }
     }
     let after = ALLOCS.load(Ordering::SeqCst);
-    assert_eq!(after - before, 0, "{} heap allocations in 1000 update + solve cycles", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "{} heap allocations in 1000 update + solve cycles",
+        after - before
+    );
 }

@@ -8,25 +8,47 @@ use agv::cmd::{nmpc, qp};
 #[test]
 fn qp_anchor_reproduces_daqp_objective() {
     let Some(shared) = common::shared_dir() else {
-        eprintln!("SKIP qp_anchor_reproduces_daqp_objective: ../shared/anchors/reference is absent");
+        eprintln!(
+            "SKIP qp_anchor_reproduces_daqp_objective: ../shared/anchors/reference is absent"
+        );
         return;
     };
     let path = shared.join("anchors/reference/qp_data.json");
     let r = qp::solve_file(&path, 1e-10, 20000).expect("solves");
     assert_eq!(r.info.status.as_str(), "solved");
-    let data: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let data: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     let j_star = data["J_star"].as_f64().unwrap();
-    assert!((r.info.objective - 0.0381344869).abs() < 1e-8, "objective {}", r.info.objective);
-    assert!((r.info.objective - j_star).abs() < 1e-10, "objective {} vs DAQP {j_star}", r.info.objective);
-    let u_star: Vec<f64> = data["U_star_DAQP"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    let err = r.u.iter().zip(&u_star).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(
+        (r.info.objective - 0.0381344869).abs() < 1e-8,
+        "objective {}",
+        r.info.objective
+    );
+    assert!(
+        (r.info.objective - j_star).abs() < 1e-10,
+        "objective {} vs DAQP {j_star}",
+        r.info.objective
+    );
+    let u_star: Vec<f64> = data["U_star_DAQP"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let err =
+        r.u.iter()
+            .zip(&u_star)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
     assert!(err < 1e-6, "inputs differ from DAQP's by {err}");
 }
 
 #[test]
 fn nmpc_anchor_reproduces_ipopt_objective() {
     let Some(shared) = common::shared_dir() else {
-        eprintln!("SKIP nmpc_anchor_reproduces_ipopt_objective: ../shared/anchors/reference is absent");
+        eprintln!(
+            "SKIP nmpc_anchor_reproduces_ipopt_objective: ../shared/anchors/reference is absent"
+        );
         return;
     };
     let path = shared.join("anchors/reference/tracking_nmpc_result.json");
@@ -35,10 +57,25 @@ fn nmpc_anchor_reproduces_ipopt_objective() {
     let r = nmpc::solve(&p, false).expect("solves");
     assert_eq!(r.info.status.as_str(), "solved");
     let rel = (r.info.objective - 0.0384907398) / 0.0384907398;
-    assert!(rel.abs() < 1e-6, "J = {} is {rel:e} relative from IPOPT's", r.info.objective);
-    let data: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    let u_opt: Vec<f64> = data["U_opt"].as_array().unwrap().iter().flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap())).collect();
-    let err = r.u.iter().flatten().zip(&u_opt).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(
+        rel.abs() < 1e-6,
+        "J = {} is {rel:e} relative from IPOPT's",
+        r.info.objective
+    );
+    let data: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let u_opt: Vec<f64> = data["U_opt"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()))
+        .collect();
+    let err =
+        r.u.iter()
+            .flatten()
+            .zip(&u_opt)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
     // IPOPT stops at its own tolerance; our optimum is at least as good and this close.
     assert!(err < 1e-3, "inputs differ from IPOPT's by {err}");
     assert!(r.info.objective <= 0.03849073985 * (1.0 + 1e-9));
@@ -51,10 +88,13 @@ fn nmpc_anchor_reproduces_ipopt_objective() {
 #[test]
 fn nmpc_with_u_prev_adds_the_anchoring_term() {
     let Some(shared) = common::shared_dir() else {
-        eprintln!("SKIP nmpc_with_u_prev_adds_the_anchoring_term: ../shared/anchors/reference is absent");
+        eprintln!(
+            "SKIP nmpc_with_u_prev_adds_the_anchoring_term: ../shared/anchors/reference is absent"
+        );
         return;
     };
-    let text = std::fs::read_to_string(shared.join("anchors/reference/tracking_nmpc_result.json")).unwrap();
+    let text = std::fs::read_to_string(shared.join("anchors/reference/tracking_nmpc_result.json"))
+        .unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     v["u_prev"] = serde_json::json!([0.0, 0.0]);
     let dir = std::env::temp_dir().join(format!("agv-anchor-uprev-{}", std::process::id()));
@@ -64,23 +104,45 @@ fn nmpc_with_u_prev_adds_the_anchoring_term() {
     let p = nmpc::read_problem(&f).unwrap();
     let r = nmpc::solve(&p, false).unwrap();
     // Starting from rest costs more than the anchor's free start.
-    assert!(r.info.objective > 0.0384907398 * 1.01, "J = {}", r.info.objective);
-    assert!(r.u[0][0] < 0.4, "the first speed is pulled towards u_prev: {:?}", r.u[0]);
+    assert!(
+        r.info.objective > 0.0384907398 * 1.01,
+        "J = {}",
+        r.info.objective
+    );
+    assert!(
+        r.u[0][0] < 0.4,
+        "the first speed is pulled towards u_prev: {:?}",
+        r.u[0]
+    );
 }
 
 #[test]
 fn smoothing_matches_ipopt_window_objectives() {
     use agv_controllers::smoothing::{anchor_rough_path, smooth_free, SmoothingSettings};
     let Some(shared) = common::shared_dir() else {
-        eprintln!("SKIP smoothing_matches_ipopt_window_objectives: ../shared/anchors/reference is absent");
+        eprintln!(
+            "SKIP smoothing_matches_ipopt_window_objectives: ../shared/anchors/reference is absent"
+        );
         return;
     };
-    let data: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(shared.join("anchors/reference/smoothing_result.json")).unwrap()).unwrap();
-    let ipopt: Vec<f64> = data["window_objs"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let data: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared.join("anchors/reference/smoothing_result.json")).unwrap(),
+    )
+    .unwrap();
+    let ipopt: Vec<f64> = data["window_objs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     let s = smooth_free(&anchor_rough_path(), &SmoothingSettings::default()).unwrap();
     assert_eq!(s.window_objectives.len(), ipopt.len());
     for (i, (a, b)) in s.window_objectives.iter().zip(&ipopt).enumerate() {
-        eprintln!("window {i}: ours {a:.10} IPOPT {b:.10} rel {:+.2e} ({} SQP)", (a - b) / b.max(1e-3), s.window_sqp_iterations[i]);
+        eprintln!(
+            "window {i}: ours {a:.10} IPOPT {b:.10} rel {:+.2e} ({} SQP)",
+            (a - b) / b.max(1e-3),
+            s.window_sqp_iterations[i]
+        );
         // Chained windows: every one of ours is at least as good as IPOPT's.
         assert!(*a <= b + 1e-9, "window {i}: ours {a} above IPOPT's {b}");
     }
@@ -90,7 +152,10 @@ fn smoothing_matches_ipopt_window_objectives() {
     // The issue asks for 1e-4; we measure -1.9e-4 because IPOPT's interior-point windows keep
     // v strictly below its bound and lag (see smoothing_windows_from_ipopt_states_match_ipopt:
     // started from IPOPT's own states our windows agree with IPOPT's). Held at 2.5e-4.
-    assert!(rel.abs() < 2.5e-4, "sum of window objectives {sum} is {rel:e} relative from IPOPT's");
+    assert!(
+        rel.abs() < 2.5e-4,
+        "sum of window objectives {sum} is {rel:e} relative from IPOPT's"
+    );
     assert_eq!(s.states.len(), 201);
 }
 
@@ -108,24 +173,64 @@ fn smoothing_windows_from_ipopt_states_match_ipopt() {
         eprintln!("SKIP smoothing_windows_from_ipopt_states_match_ipopt: ../shared/anchors/reference is absent");
         return;
     };
-    let data: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(shared.join("anchors/reference/smoothing_result.json")).unwrap()).unwrap();
-    let ipopt: Vec<f64> = data["window_objs"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    let data: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared.join("anchors/reference/smoothing_result.json")).unwrap(),
+    )
+    .unwrap();
+    let ipopt: Vec<f64> = data["window_objs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
     let csv = std::fs::read_to_string(shared.join("anchors/reference/smoothed_path.csv")).unwrap();
-    let states: Vec<[f64; 3]> = csv.lines().skip(1).map(|l| {
-        let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
-        [v[3], v[4], v[5]]
-    }).collect();
+    let states: Vec<[f64; 3]> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().unwrap()).collect();
+            [v[3], v[4], v[5]]
+        })
+        .collect();
     let (refs, dt) = path_reference(&anchor_rough_path(), 0.4).unwrap();
-    let qp = UnicycleFista20::new(UnicycleFista20::default_weights(), &paper_input_set(20), FistaSettings { eps_abs: 1e-11, max_iter: 50_000, ..FistaSettings::default() }).unwrap();
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: 100, step_tol: 1e-8, exact_hessian: true, ..NmpcSettings::default() }).unwrap();
+    let qp = UnicycleFista20::new(
+        UnicycleFista20::default_weights(),
+        &paper_input_set(20),
+        FistaSettings {
+            eps_abs: 1e-11,
+            max_iter: 50_000,
+            ..FistaSettings::default()
+        },
+    )
+    .unwrap();
+    let mut nmpc = Nmpc::new(
+        qp,
+        NmpcSettings {
+            max_sqp_iter: 100,
+            step_tol: 1e-8,
+            exact_hessian: true,
+            ..NmpcSettings::default()
+        },
+    )
+    .unwrap();
     let u_ref: Vec<f64> = (0..20).flat_map(|_| [0.4, 0.0]).collect();
     let mut worst: f64 = 0.0;
     for (w, &j_ipopt) in ipopt.iter().enumerate() {
         let k = 10 * w;
         let r: Vec<f64> = refs[k + 1..k + 21].iter().flatten().copied().collect();
-        let info = nmpc.solve(&states[k], &r, &u_ref, &dt[k..k + 20], None, NmpcStart::Reference);
+        let info = nmpc.solve(
+            &states[k],
+            &r,
+            &u_ref,
+            &dt[k..k + 20],
+            None,
+            NmpcStart::Reference,
+        );
         let rel = (j_ipopt - info.objective).abs() / j_ipopt.max(1e-3);
-        eprintln!("window {w}: ours {:.10} IPOPT {j_ipopt:.10} rel {rel:.2e} ({:?}, {} SQP)", info.objective, info.status, info.sqp_iterations);
+        eprintln!(
+            "window {w}: ours {:.10} IPOPT {j_ipopt:.10} rel {rel:.2e} ({:?}, {} SQP)",
+            info.objective, info.status, info.sqp_iterations
+        );
         worst = worst.max(rel);
     }
     // Windows 0-3 cost ~1e-7: IPOPT's barrier leaves ~4e-8 there, hence the 1e-3 floor.

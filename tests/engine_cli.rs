@@ -6,8 +6,15 @@ mod common;
 use std::process::Command;
 
 fn agv(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_agv")).args(args).output().expect("runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+    let out = Command::new(env!("CARGO_BIN_EXE_agv"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 fn temp(name: &str, text: &str) -> String {
@@ -29,7 +36,8 @@ fn bad_problem_files_exit_2_naming_the_key() {
     let (code, _, err) = agv(&["nmpc", "--problem", &temp("p2.json", "{not json")]);
     assert_eq!(code, 2);
     assert!(err.contains("malformed JSON"), "{err}");
-    let nmpc = r#"{"z0": [0, 0, 0], "r": [[0, 0, 0], [0.02, 0, 0]], "u_ref": [0.4, 0.0], "dt": "fast"}"#;
+    let nmpc =
+        r#"{"z0": [0, 0, 0], "r": [[0, 0, 0], [0.02, 0, 0]], "u_ref": [0.4, 0.0], "dt": "fast"}"#;
     let (code, _, err) = agv(&["nmpc", "--problem", &temp("p3.json", nmpc)]);
     assert_eq!(code, 2);
     assert!(err.contains("key `dt`"), "{err}");
@@ -46,7 +54,15 @@ fn small_nmpc_prints_the_named_keys() {
     let (code, out, err) = agv(&["nmpc", "--problem", &temp("ok.json", nmpc)]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    for k in ["U", "Z", "J", "sqp_iterations", "qp_iterations", "solve_time_us", "status"] {
+    for k in [
+        "U",
+        "Z",
+        "J",
+        "sqp_iterations",
+        "qp_iterations",
+        "solve_time_us",
+        "status",
+    ] {
         assert!(v.get(k).is_some(), "missing key {k}: {out}");
     }
     assert_eq!(v["U"].as_array().unwrap().len(), 2);

@@ -19,15 +19,30 @@ struct Fista8;
 struct Admm8;
 
 fn tight_fista() -> FistaSettings {
-    FistaSettings { eps_abs: 1e-11, max_iter: 400_000, ..FistaSettings::default() }
+    FistaSettings {
+        eps_abs: 1e-11,
+        max_iter: 400_000,
+        ..FistaSettings::default()
+    }
 }
 
 fn tight_admm() -> AdmmSettings {
-    AdmmSettings { eps_abs: 1e-11, eps_rel: 1e-11, max_iter: 400_000, ..AdmmSettings::default() }
+    AdmmSettings {
+        eps_abs: 1e-11,
+        eps_rel: 1e-11,
+        max_iter: 400_000,
+        ..AdmmSettings::default()
+    }
 }
 
 /// `(A, B, c, refs, u_ref)` as the generated API takes them.
-type Arrays = ([[[f64; 3]; 3]; H], [[[f64; 2]; 3]; H], [[f64; 3]; H], [[f64; 3]; H], [[f64; 2]; H]);
+type Arrays = (
+    [[[f64; 3]; 3]; H],
+    [[[f64; 2]; 3]; H],
+    [[f64; 3]; H],
+    [[f64; 3]; H],
+    [[f64; 2]; H],
+);
 
 fn arrays(p: &LtvProblem<3>) -> Arrays {
     let mut a = [[[0.0; 3]; 3]; H];
@@ -138,14 +153,28 @@ fn box_only_other_dimensions_match_a_projected_reference() {
     let w = Weights::<4, 1>::diagonal([1.0, 0.5, 2.0, 0.1], [0.05], [0.01]);
     let set = InputSet::<1>::uniform(6, [-0.2], [0.3], &[], &[]);
     let mut qp = Fista4x1::new(w, &set, tight_fista()).unwrap();
-    let a = [[[1.0, 0.1, 0.0, 0.0], [0.0, 1.0, 0.1, 0.0], [0.0, 0.0, 1.0, 0.1], [0.0, 0.0, 0.0, 1.0]]; 6];
+    let a = [[
+        [1.0, 0.1, 0.0, 0.0],
+        [0.0, 1.0, 0.1, 0.0],
+        [0.0, 0.0, 1.0, 0.1],
+        [0.0, 0.0, 0.0, 1.0],
+    ]; 6];
     let b = [[[0.0], [0.0], [0.0], [0.1]]; 6];
     let c = [[0.0; 4]; 6];
     qp.update_model(&a, &b, &c).unwrap();
-    let info = qp.solve(&[1.0, 0.0, 0.0, 0.0], &[[0.0; 4]; 6], &[[0.0]; 6], None, WarmStart::Cold);
+    let info = qp.solve(
+        &[1.0, 0.0, 0.0, 0.0],
+        &[[0.0; 4]; 6],
+        &[[0.0]; 6],
+        None,
+        WarmStart::Cold,
+    );
     assert_eq!(info.status, SolveStatus::Solved);
     assert!(qp.inner_mut().kkt_residual() < 1e-8);
-    assert!(qp.solution().iter().all(|u| u[0] >= -0.2 - 1e-12 && u[0] <= 0.3 + 1e-12));
+    assert!(qp
+        .solution()
+        .iter()
+        .all(|u| u[0] >= -0.2 - 1e-12 && u[0] <= 0.3 + 1e-12));
     // Wrong dimensions are compile errors; the trait view agrees with the typed one.
     assert_eq!(LtvQp::horizon(&qp), Fista4x1::HORIZON);
     assert_eq!(Fista4x1::NZ, 6);

@@ -4,12 +4,18 @@
 
 mod common;
 
-use agv_controllers::solvers::{paper_input_set, realtime_fista_settings, TrackingFixture, UnicycleFista20};
+use agv_controllers::solvers::{
+    paper_input_set, realtime_fista_settings, TrackingFixture, UnicycleFista20,
+};
 use agv_runtime::nmpc::unicycle_step;
 use agv_runtime::solver::{FistaSettings, SolveStatus, WarmStart};
 
 fn tight() -> FistaSettings {
-    FistaSettings { eps_abs: 1e-12, max_iter: 100_000, ..FistaSettings::default() }
+    FistaSettings {
+        eps_abs: 1e-12,
+        max_iter: 100_000,
+        ..FistaSettings::default()
+    }
 }
 
 #[test]
@@ -28,12 +34,24 @@ fn realtime_settings_are_accurate_cold_and_warm() {
         for s in [&mut fast, &mut exact] {
             s.inner_mut().update_model(&a, &b, &c).unwrap();
         }
-        let warm = if k == 0 { WarmStart::Cold } else { WarmStart::Shifted };
+        let warm = if k == 0 {
+            WarmStart::Cold
+        } else {
+            WarmStart::Shifted
+        };
         let info = fast.inner_mut().solve(&z0, &refs, &u_ref, None, warm);
-        let info_x = exact.inner_mut().solve(&z0, &refs, &u_ref, None, WarmStart::Cold);
+        let info_x = exact
+            .inner_mut()
+            .solve(&z0, &refs, &u_ref, None, WarmStart::Cold);
         assert_eq!(info.status, SolveStatus::Solved, "step {k}: {info:?}");
         assert_eq!(info_x.status, SolveStatus::Solved);
-        let err = fast.inner().solution().iter().zip(exact.inner().solution()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let err = fast
+            .inner()
+            .solution()
+            .iter()
+            .zip(exact.inner().solution())
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
         worst = worst.max(err);
         let u0 = fast.first_input();
         z0 = unicycle_step(&z0, &u0, fx.dt);
@@ -45,15 +63,27 @@ fn realtime_settings_are_accurate_cold_and_warm() {
 #[test]
 fn condensing_reproduces_the_anchor_qp() {
     let Some(shared) = common::shared_dir() else {
-        eprintln!("SKIP condensing_reproduces_the_anchor_qp: ../shared/anchors/reference is absent");
+        eprintln!(
+            "SKIP condensing_reproduces_the_anchor_qp: ../shared/anchors/reference is absent"
+        );
         return;
     };
-    let data: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(shared.join("anchors/reference/qp_data.json")).unwrap()).unwrap();
+    let data: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(shared.join("anchors/reference/qp_data.json")).unwrap(),
+    )
+    .unwrap();
     let fx = TrackingFixture::new(20, 0);
-    let mut s = UnicycleFista20::new(UnicycleFista20::default_weights(), &paper_input_set(20), tight()).unwrap();
+    let mut s = UnicycleFista20::new(
+        UnicycleFista20::default_weights(),
+        &paper_input_set(20),
+        tight(),
+    )
+    .unwrap();
     let (a, b, c) = fx.linearised(0);
     s.inner_mut().update_model(&a, &b, &c).unwrap();
-    let _ = s.inner_mut().solve(&fx.z0, &fx.refs(0), &fx.u_ref(), None, WarmStart::Cold);
+    let _ = s
+        .inner_mut()
+        .solve(&fx.z0, &fx.refs(0), &fx.u_ref(), None, WarmStart::Cold);
     let p = s.inner().hessian_in_use();
     let mut err_p: f64 = 0.0;
     for (i, row) in data["P"].as_array().unwrap().iter().enumerate() {
@@ -61,7 +91,13 @@ fn condensing_reproduces_the_anchor_qp() {
             err_p = err_p.max((p[j * 40 + i] - v.as_f64().unwrap()).abs());
         }
     }
-    let err_q = s.inner().linear_term().iter().zip(data["q"].as_array().unwrap()).map(|(x, y)| (x - y.as_f64().unwrap()).abs()).fold(0.0, f64::max);
+    let err_q = s
+        .inner()
+        .linear_term()
+        .iter()
+        .zip(data["q"].as_array().unwrap())
+        .map(|(x, y)| (x - y.as_f64().unwrap()).abs())
+        .fold(0.0, f64::max);
     let c0 = data["c0"].as_f64().unwrap();
     assert!(err_p < 1e-9, "P differs from the anchors' by {err_p:e}");
     assert!(err_q < 1e-9, "q differs from the anchors' by {err_q:e}");

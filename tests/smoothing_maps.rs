@@ -21,40 +21,62 @@ fn check_map(name: &str, grid: &InflatedGrid, pairs: usize, seed: u64, min_smoot
         if path.points.len() < 2 {
             continue;
         }
-        let s = smooth_on_map(&path.points, grid, &SmoothingSettings::default()).expect("smoothing runs");
+        let s = smooth_on_map(&path.points, grid, &SmoothingSettings::default())
+            .expect("smoothing runs");
         let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
         let check = grid.check_polyline(&xy);
-        assert!(check.is_collision_free(), "{name}: smoothed path collides at {:?}", check.first_collision);
+        assert!(
+            check.is_collision_free(),
+            "{name}: smoothed path collides at {:?}",
+            check.first_collision
+        );
         worst_clearance = worst_clearance.min(check.min_clearance_m);
         if s.status == SmoothStatus::OriginalKept {
             kept += 1;
         } else {
             smoothed += 1;
             for u in &s.inputs {
-                assert!(lim.contains(u[0], u[1], 1e-6), "{name}: input {u:?} outside the limits");
+                assert!(
+                    lim.contains(u[0], u[1], 1e-6),
+                    "{name}: input {u:?} outside the limits"
+                );
             }
         }
     }
     eprintln!("{name}: {smoothed} smoothed, {kept} kept the original (no collision-free smoothing); smallest clearance {worst_clearance:.3} m");
-    assert!(smoothed >= min_smoothed, "{name}: only {smoothed} of {pairs} paths smoothed");
+    assert!(
+        smoothed >= min_smoothed,
+        "{name}: only {smoothed} of {pairs} paths smoothed"
+    );
 }
 
 #[test]
 fn smoothed_paths_are_collision_free_on_the_builtin_map() {
-    let grid = warehouse::paper_map().inflate(warehouse::PAPER_INFLATION_M).unwrap();
+    let grid = warehouse::paper_map()
+        .inflate(warehouse::PAPER_INFLATION_M)
+        .unwrap();
     check_map("paper map", &grid, 20, 11, 18);
 }
 
 #[test]
 fn smoothed_paths_are_collision_free_on_the_shared_maps() {
     let Some(shared) = common::shared_dir() else {
-        eprintln!("SKIP smoothed_paths_are_collision_free_on_the_shared_maps: ../shared/maps is absent");
+        eprintln!(
+            "SKIP smoothed_paths_are_collision_free_on_the_shared_maps: ../shared/maps is absent"
+        );
         return;
     };
     // Measured: depot 20, tb3_sandbox 19, warehouse 20 of 20 smoothed (the rest keep the A*
     // path); tb3_sandbox is a small robot's SLAM map, 2.7 % free after a 0.3 m inflation.
-    for (name, seed, min_smoothed) in [("depot", 3, 18), ("tb3_sandbox", 5, 16), ("warehouse", 7, 18)] {
-        let grid = OccupancyGrid::load(shared.join(format!("maps/{name}.yaml"))).unwrap().inflate(0.3).unwrap();
+    for (name, seed, min_smoothed) in [
+        ("depot", 3, 18),
+        ("tb3_sandbox", 5, 16),
+        ("warehouse", 7, 18),
+    ] {
+        let grid = OccupancyGrid::load(shared.join(format!("maps/{name}.yaml")))
+            .unwrap()
+            .inflate(0.3)
+            .unwrap();
         check_map(name, &grid, 20, seed, min_smoothed);
     }
 }

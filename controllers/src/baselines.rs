@@ -20,10 +20,13 @@
 //! w = w_ref + PID_w(e_theta + e_cross),   PID_w gains (0.1, 0.05, 0.2)
 //! ```
 //!
-//! The loops are [`Pid`](crate::pid::Pid) at the 20 Hz tick, their derivative filtered at
-//! `k_N = 1 / h` = 20 rad/s (backward Euler, so `k_N h = 1`: the derivative of the mean of the
-//! last two errors, which keeps the localisation noise from being differenced raw); the
-//! commands are projected onto the kinematic limits as the MPC's are.
+//! The loops are [`Pid`] at the 20 Hz tick, their derivative filtered at `k_N = 1 / h` =
+//! 20 rad/s (backward Euler, `k_N h = 1`), which keeps the localisation noise from being
+//! differenced raw; the commands are projected onto the kinematic limits as the MPC's are.
+//! The feed-forward may be taken `lead_s` ahead (`v_ref`, `w_ref` of `r(t + lead_s)`; the errors
+//! stay at `r(t)`) and the pose filtered, exactly as for the tracking MPC
+//! ([`PidTrackingSettings::lead_s`], [`PidTrackingSettings::pose_filter`]); the scenario gives
+//! all schemes the same.
 
 use crate::map::Pose;
 use crate::pid::{Pid, PidError, PidGains, PidSettings};

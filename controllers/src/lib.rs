@@ -6,8 +6,6 @@
 //! baselines, and the tick-driven hierarchy that joins them to the RESO low level.
 #![deny(missing_docs)]
 
-pub mod smoothing;
-pub mod solvers;
 pub mod astar;
 pub mod baselines;
 pub mod dynamics;
@@ -15,6 +13,8 @@ pub mod kinematic;
 pub mod map;
 pub mod pid;
 pub mod scenario;
+pub mod smoothing;
+pub mod solvers;
 pub mod tracking;
 pub mod velocity;
 pub mod warehouse;

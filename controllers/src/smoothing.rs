@@ -12,7 +12,9 @@
 //! and whose inputs rest at `u_ref`, so its objective equals the shorter window's.
 
 use crate::map::InflatedGrid;
-use crate::solvers::{paper_input_set, realtime_admm_settings, UnicycleCorridorAdmm20, UnicycleFista20};
+use crate::solvers::{
+    paper_input_set, realtime_admm_settings, UnicycleCorridorAdmm20, UnicycleFista20,
+};
 use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
 use agv_runtime::solver::{AdmmSettings, FistaSettings, LtvQp, SetupError, SolveStatus};
 
@@ -31,7 +33,12 @@ pub struct SmoothingSettings {
 
 impl Default for SmoothingSettings {
     fn default() -> Self {
-        Self { v_c: 0.4, update_horizon: 10, corridor_max_half_m: 1.0, max_sqp_iter: 20 }
+        Self {
+            v_c: 0.4,
+            update_horizon: 10,
+            corridor_max_half_m: 1.0,
+            max_sqp_iter: 20,
+        }
     }
 }
 
@@ -107,15 +114,27 @@ impl SmoothedPath {
 ///
 /// # Errors
 /// [`SmoothingError`] for fewer than 2 or non-finite waypoints, or coinciding ones.
-pub fn path_reference(path: &[[f64; 2]], v_c: f64) -> Result<(Vec<[f64; 3]>, Vec<f64>), SmoothingError> {
+pub fn path_reference(
+    path: &[[f64; 2]],
+    v_c: f64,
+) -> Result<(Vec<[f64; 3]>, Vec<f64>), SmoothingError> {
     if path.len() < 2 {
         return Err(SmoothingError::BadPath(format!("{} given", path.len())));
     }
-    if let Some(i) = path.iter().position(|p| !p[0].is_finite() || !p[1].is_finite()) {
-        return Err(SmoothingError::BadPath(format!("waypoint {i} is not finite")));
+    if let Some(i) = path
+        .iter()
+        .position(|p| !p[0].is_finite() || !p[1].is_finite())
+    {
+        return Err(SmoothingError::BadPath(format!(
+            "waypoint {i} is not finite"
+        )));
     }
     if !(v_c.is_finite() && v_c > 0.0) {
-        return Err(SmoothingError::BadSetting { name: "v_c", value: v_c, reason: "must be finite and > 0" });
+        return Err(SmoothingError::BadSetting {
+            name: "v_c",
+            value: v_c,
+            reason: "must be finite and > 0",
+        });
     }
     let n = path.len();
     let mut th = Vec::with_capacity(n);
@@ -141,7 +160,10 @@ pub fn path_reference(path: &[[f64; 2]], v_c: f64) -> Result<(Vec<[f64; 3]>, Vec
         }
         th[k] = th[k - 1] + d;
     }
-    Ok((path.iter().zip(th).map(|(p, t)| [p[0], p[1], t]).collect(), dt))
+    Ok((
+        path.iter().zip(th).map(|(p, t)| [p[0], p[1], t]).collect(),
+        dt,
+    ))
 }
 
 const H: usize = UnicycleFista20::HORIZON;
@@ -158,8 +180,12 @@ pub fn corridor_box(grid: &InflatedGrid, x: f64, y: f64, max_half_m: f64) -> Opt
     let res = g.resolution_m();
     let max_cells = (max_half_m / res).floor().max(0.0) as usize;
     let (mut c0, mut c1, mut r0, mut r1) = (c.col, c.col, c.row, c.row);
-    let free_col = |col: usize, r0: usize, r1: usize| (r0..=r1).all(|row| grid.is_free(crate::map::Cell { col, row }));
-    let free_row = |row: usize, c0: usize, c1: usize| (c0..=c1).all(|col| grid.is_free(crate::map::Cell { col, row }));
+    let free_col = |col: usize, r0: usize, r1: usize| {
+        (r0..=r1).all(|row| grid.is_free(crate::map::Cell { col, row }))
+    };
+    let free_row = |row: usize, c0: usize, c1: usize| {
+        (c0..=c1).all(|col| grid.is_free(crate::map::Cell { col, row }))
+    };
     let mut grew = true;
     while grew {
         grew = false;
@@ -187,7 +213,12 @@ pub fn corridor_box(grid: &InflatedGrid, x: f64, y: f64, max_half_m: f64) -> Opt
     let m = res;
     let (bx0, bx1) = (lo[0].min(hi[0]), lo[0].max(hi[0]));
     let (by0, by1) = (lo[1].min(hi[1]), lo[1].max(hi[1]));
-    Some([(bx0 + m).min(x), (bx1 - m).max(x), (by0 + m).min(y), (by1 - m).max(y)])
+    Some([
+        (bx0 + m).min(x),
+        (bx1 - m).max(x),
+        (by0 + m).min(y),
+        (by1 - m).max(y),
+    ])
 }
 
 /// Runs Algorithm 1 over any unicycle NMPC whose QP has horizon 20. `corridors[k]` (one per
@@ -246,19 +277,35 @@ fn run_windows<S: LtvQp<3, 2>>(
         inputs,
         window_objectives: objectives,
         window_sqp_iterations: sqp,
-        status: if all_ok { SmoothStatus::Smoothed } else { SmoothStatus::SmoothedWithUnconvergedWindows },
+        status: if all_ok {
+            SmoothStatus::Smoothed
+        } else {
+            SmoothStatus::SmoothedWithUnconvergedWindows
+        },
     })
 }
 
 fn check_settings(s: &SmoothingSettings) -> Result<(), SmoothingError> {
     if s.update_horizon == 0 || s.update_horizon >= H {
-        return Err(SmoothingError::BadSetting { name: "update_horizon", value: s.update_horizon as f64, reason: "must satisfy 1 <= H_u < H = 20" });
+        return Err(SmoothingError::BadSetting {
+            name: "update_horizon",
+            value: s.update_horizon as f64,
+            reason: "must satisfy 1 <= H_u < H = 20",
+        });
     }
     if !(s.corridor_max_half_m.is_finite() && s.corridor_max_half_m > 0.0) {
-        return Err(SmoothingError::BadSetting { name: "corridor_max_half_m", value: s.corridor_max_half_m, reason: "must be finite and > 0" });
+        return Err(SmoothingError::BadSetting {
+            name: "corridor_max_half_m",
+            value: s.corridor_max_half_m,
+            reason: "must be finite and > 0",
+        });
     }
     if s.max_sqp_iter == 0 {
-        return Err(SmoothingError::BadSetting { name: "max_sqp_iter", value: 0.0, reason: "must be >= 1" });
+        return Err(SmoothingError::BadSetting {
+            name: "max_sqp_iter",
+            value: 0.0,
+            reason: "must be >= 1",
+        });
     }
     Ok(())
 }
@@ -268,11 +315,31 @@ fn check_settings(s: &SmoothingSettings) -> Result<(), SmoothingError> {
 ///
 /// # Errors
 /// [`SmoothingError`] for a bad path or settings.
-pub fn smooth_free(path: &[[f64; 2]], settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
+pub fn smooth_free(
+    path: &[[f64; 2]],
+    settings: &SmoothingSettings,
+) -> Result<SmoothedPath, SmoothingError> {
     check_settings(settings)?;
     let (refs, dt) = path_reference(path, settings.v_c)?;
-    let qp = UnicycleFista20::new(UnicycleFista20::default_weights(), &paper_input_set(H), FistaSettings { eps_abs: 1e-10, max_iter: 20_000, measure_time: false, ..FistaSettings::default() })?;
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter, step_tol: 1e-8, exact_hessian: true, ..NmpcSettings::default() })?;
+    let qp = UnicycleFista20::new(
+        UnicycleFista20::default_weights(),
+        &paper_input_set(H),
+        FistaSettings {
+            eps_abs: 1e-10,
+            max_iter: 20_000,
+            measure_time: false,
+            ..FistaSettings::default()
+        },
+    )?;
+    let mut nmpc = Nmpc::new(
+        qp,
+        NmpcSettings {
+            max_sqp_iter: settings.max_sqp_iter,
+            step_tol: 1e-8,
+            exact_hessian: true,
+            ..NmpcSettings::default()
+        },
+    )?;
     run_windows(&mut nmpc, &refs, &dt, settings, |_, _, _| Ok(()))
 }
 
@@ -283,14 +350,25 @@ pub fn smooth_free(path: &[[f64; 2]], settings: &SmoothingSettings) -> Result<Sm
 ///
 /// # Errors
 /// [`SmoothingError`] for a bad path or settings.
-pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
+pub fn smooth_on_map(
+    path: &[[f64; 2]],
+    grid: &InflatedGrid,
+    settings: &SmoothingSettings,
+) -> Result<SmoothedPath, SmoothingError> {
     check_settings(settings)?;
     // With v_c at the speed limit the simulated vehicle lags the time-indexed waypoints at
     // corners and leaves their corridors (the windows become infeasible); a slower reference
     // keeps up. The geometry is what is kept: the velocity planner times the path afresh.
     let mut last = None;
     for f in [1.0, 0.75, 0.5] {
-        let s = smooth_on_map_at(path, grid, &SmoothingSettings { v_c: settings.v_c * f, ..*settings })?;
+        let s = smooth_on_map_at(
+            path,
+            grid,
+            &SmoothingSettings {
+                v_c: settings.v_c * f,
+                ..*settings
+            },
+        )?;
         if s.status != SmoothStatus::OriginalKept {
             return Ok(s);
         }
@@ -299,7 +377,11 @@ pub fn smooth_on_map(path: &[[f64; 2]], grid: &InflatedGrid, settings: &Smoothin
     Ok(last.expect("three attempts"))
 }
 
-fn smooth_on_map_at(path: &[[f64; 2]], grid: &InflatedGrid, settings: &SmoothingSettings) -> Result<SmoothedPath, SmoothingError> {
+fn smooth_on_map_at(
+    path: &[[f64; 2]],
+    grid: &InflatedGrid,
+    settings: &SmoothingSettings,
+) -> Result<SmoothedPath, SmoothingError> {
     let (refs, dt) = path_reference(path, settings.v_c)?;
     let original = || SmoothedPath {
         states: refs.clone(),
@@ -322,12 +404,34 @@ fn smooth_on_map_at(path: &[[f64; 2]], grid: &InflatedGrid, settings: &Smoothing
     }
     // On a map the path only has to be smooth and free, not IPOPT-exact: a few SQP iterations
     // at moderate tolerances (the dense collision check below has the last word).
-    let admm = AdmmSettings { eps_abs: 1e-6, eps_rel: 1e-6, max_iter: 600, ..realtime_admm_settings() };
-    let qp = UnicycleCorridorAdmm20::new(UnicycleCorridorAdmm20::default_weights(), &paper_input_set(H), admm)?;
+    let admm = AdmmSettings {
+        eps_abs: 1e-6,
+        eps_rel: 1e-6,
+        max_iter: 600,
+        ..realtime_admm_settings()
+    };
+    let qp = UnicycleCorridorAdmm20::new(
+        UnicycleCorridorAdmm20::default_weights(),
+        &paper_input_set(H),
+        admm,
+    )?;
     // Full Gauss-Newton steps: a line search on the cost alone would stop short of the
     // corridor the QP step restores (the state rows are not in that merit function).
-    let mut nmpc = Nmpc::new(qp, NmpcSettings { max_sqp_iter: settings.max_sqp_iter.min(6), step_tol: 1e-5, line_search: false, ..NmpcSettings::default() })?;
-    let rows = [[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, -1.0, 0.0]]; H];
+    let mut nmpc = Nmpc::new(
+        qp,
+        NmpcSettings {
+            max_sqp_iter: settings.max_sqp_iter.min(6),
+            step_tol: 1e-5,
+            line_search: false,
+            ..NmpcSettings::default()
+        },
+    )?;
+    let rows = [[
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+    ]; H];
     let mut bounds = [[f64::INFINITY; 4]; H];
     let out = run_windows(&mut nmpc, &refs, &dt, settings, |nm, k, hk| {
         for (i, b) in bounds.iter_mut().enumerate() {
@@ -344,8 +448,21 @@ fn smooth_on_map_at(path: &[[f64; 2]], grid: &InflatedGrid, settings: &Smoothing
     let check = grid.check_polyline(&xy);
     if !check.is_collision_free() {
         if std::env::var_os("AGV_DEBUG_SMOOTH").is_some() {
-            let worst = out.states.iter().zip(&boxes).map(|(s, b)| (b[0] - s[0]).max(s[0] - b[1]).max(b[2] - s[1]).max(s[1] - b[3])).fold(f64::NEG_INFINITY, f64::max);
-            eprintln!("collision at {:?}; largest box violation {worst:.4} m; status {:?}", check.first_collision, out.status);
+            let worst = out
+                .states
+                .iter()
+                .zip(&boxes)
+                .map(|(s, b)| {
+                    (b[0] - s[0])
+                        .max(s[0] - b[1])
+                        .max(b[2] - s[1])
+                        .max(s[1] - b[3])
+                })
+                .fold(f64::NEG_INFINITY, f64::max);
+            eprintln!(
+                "collision at {:?}; largest box violation {worst:.4} m; status {:?}",
+                check.first_collision, out.status
+            );
         }
         return Ok(original());
     }
@@ -381,7 +498,9 @@ pub fn anchor_rough_path() -> Vec<[f64; 2]> {
         let l = *p.last().expect("non-empty");
         p.push((l.0 + dx, l.1 + dy));
     }
-    p.into_iter().map(|(x, y)| [0.05 * x as f64, 0.05 * y as f64]).collect()
+    p.into_iter()
+        .map(|(x, y)| [0.05 * x as f64, 0.05 * y as f64])
+        .collect()
 }
 
 #[cfg(test)]

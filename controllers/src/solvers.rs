@@ -29,12 +29,23 @@ use agv_runtime::solver::{AdmmSettings, FistaSettings, InputSet};
 /// (max norm) of the optimum on the tracking QP (checked in `tests/engine_realtime.rs`), and
 /// an iteration cap instead of a time cap, so that the same inputs give the same run.
 pub fn realtime_fista_settings() -> FistaSettings {
-    FistaSettings { eps_abs: 1e-8, max_iter: 500, measure_time: false, ..FistaSettings::default() }
+    FistaSettings {
+        eps_abs: 1e-8,
+        max_iter: 500,
+        measure_time: false,
+        ..FistaSettings::default()
+    }
 }
 
 /// ADMM settings for the real-time loop (smoothing windows with corridor rows).
 pub fn realtime_admm_settings() -> AdmmSettings {
-    AdmmSettings { eps_abs: 1e-7, eps_rel: 1e-7, max_iter: 2000, measure_time: false, ..AdmmSettings::default() }
+    AdmmSettings {
+        eps_abs: 1e-7,
+        eps_rel: 1e-7,
+        max_iter: 2000,
+        measure_time: false,
+        ..AdmmSettings::default()
+    }
 }
 
 /// The input set of the paper's limits for `horizon` stages.
@@ -70,12 +81,22 @@ impl TrackingFixture {
             let last = *arc.last().expect("non-empty");
             arc.push(unicycle_step(&last, &u_r, dt));
         }
-        Self { horizon, arc, u_r, dt, z0: [0.05, -0.03, 0.05] }
+        Self {
+            horizon,
+            arc,
+            u_r,
+            dt,
+            z0: [0.05, -0.03, 0.05],
+        }
     }
 
     /// References `r_{k+1}..r_{k+H}` flattened.
     pub fn refs(&self, k: usize) -> Vec<f64> {
-        self.arc[k + 1..k + 1 + self.horizon].iter().flatten().copied().collect()
+        self.arc[k + 1..k + 1 + self.horizon]
+            .iter()
+            .flatten()
+            .copied()
+            .collect()
     }
 
     /// Input references (u_r at every stage) flattened.

@@ -29,7 +29,20 @@ pub struct Spec {
     pub rate_from_previous: bool,
 }
 
-const KEYS: &[&str] = &["states", "inputs", "horizon", "solver", "input_rows", "state_rows", "cost", "q", "qf", "r", "s", "rate_from_previous"];
+const KEYS: &[&str] = &[
+    "states",
+    "inputs",
+    "horizon",
+    "solver",
+    "input_rows",
+    "state_rows",
+    "cost",
+    "q",
+    "qf",
+    "r",
+    "s",
+    "rate_from_previous",
+];
 
 struct Errors(Option<syn::Error>);
 
@@ -44,16 +57,25 @@ impl Errors {
 }
 
 fn int(e: &Expr, key: &str, errs: &mut Errors) -> Option<usize> {
-    if let Expr::Lit(ExprLit { lit: Lit::Int(i), .. }) = e {
+    if let Expr::Lit(ExprLit {
+        lit: Lit::Int(i), ..
+    }) = e
+    {
         match i.base10_parse::<usize>() {
             Ok(v) => return Some(v),
             Err(_) => {
-                errs.push(i.span(), format!("`{key}` must be a non-negative integer that fits in usize"));
+                errs.push(
+                    i.span(),
+                    format!("`{key}` must be a non-negative integer that fits in usize"),
+                );
                 return None;
             }
         }
     }
-    errs.push(syn::spanned::Spanned::span(e), format!("`{key}` expects an integer literal, such as `{key} = 20`"));
+    errs.push(
+        syn::spanned::Spanned::span(e),
+        format!("`{key}` expects an integer literal, such as `{key} = 20`"),
+    );
     None
 }
 
@@ -63,19 +85,36 @@ fn ident<'a>(e: &'a Expr, key: &str, allowed: &[&str], errs: &mut Errors) -> Opt
             if allowed.iter().any(|a| id == a) {
                 return Some(id);
             }
-            errs.push(id.span(), format!("unknown value `{id}` for `{key}`; expected one of: {}", allowed.join(", ")));
+            errs.push(
+                id.span(),
+                format!(
+                    "unknown value `{id}` for `{key}`; expected one of: {}",
+                    allowed.join(", ")
+                ),
+            );
             return None;
         }
     }
-    errs.push(syn::spanned::Spanned::span(e), format!("`{key}` expects one of: {}", allowed.join(", ")));
+    errs.push(
+        syn::spanned::Spanned::span(e),
+        format!("`{key}` expects one of: {}", allowed.join(", ")),
+    );
     None
 }
 
 fn number(e: &Expr) -> Option<f64> {
     match e {
-        Expr::Lit(ExprLit { lit: Lit::Float(f), .. }) => f.base10_parse().ok(),
-        Expr::Lit(ExprLit { lit: Lit::Int(i), .. }) => i.base10_parse::<i64>().ok().map(|v| v as f64),
-        Expr::Unary(ExprUnary { op: UnOp::Neg(_), expr, .. }) => number(expr).map(|v| -v),
+        Expr::Lit(ExprLit {
+            lit: Lit::Float(f), ..
+        }) => f.base10_parse().ok(),
+        Expr::Lit(ExprLit {
+            lit: Lit::Int(i), ..
+        }) => i.base10_parse::<i64>().ok().map(|v| v as f64),
+        Expr::Unary(ExprUnary {
+            op: UnOp::Neg(_),
+            expr,
+            ..
+        }) => number(expr).map(|v| -v),
         _ => None,
     }
 }
@@ -83,11 +122,17 @@ fn number(e: &Expr) -> Option<f64> {
 /// A vector of `n` numbers.
 fn vector(e: &Expr, key: &str, n: usize, dim: &str, errs: &mut Errors) -> Option<Vec<f64>> {
     let Expr::Array(ExprArray { elems, .. }) = e else {
-        errs.push(syn::spanned::Spanned::span(e), format!("`{key}` expects an array of {n} numbers ({dim})"));
+        errs.push(
+            syn::spanned::Spanned::span(e),
+            format!("`{key}` expects an array of {n} numbers ({dim})"),
+        );
         return None;
     };
     if elems.len() != n {
-        errs.push(syn::spanned::Spanned::span(e), format!("`{key}` has {} entries, expected {n} ({dim})", elems.len()));
+        errs.push(
+            syn::spanned::Spanned::span(e),
+            format!("`{key}` has {} entries, expected {n} ({dim})", elems.len()),
+        );
         return None;
     }
     let mut out = Vec::with_capacity(n);
@@ -95,7 +140,10 @@ fn vector(e: &Expr, key: &str, n: usize, dim: &str, errs: &mut Errors) -> Option
         match number(el) {
             Some(v) if v.is_finite() => out.push(v),
             _ => {
-                errs.push(syn::spanned::Spanned::span(el), format!("`{key}` entries must be finite number literals"));
+                errs.push(
+                    syn::spanned::Spanned::span(el),
+                    format!("`{key}` entries must be finite number literals"),
+                );
                 return None;
             }
         }
@@ -104,21 +152,41 @@ fn vector(e: &Expr, key: &str, n: usize, dim: &str, errs: &mut Errors) -> Option
 }
 
 /// A square weight: a diagonal (`diagonal`) or `n` rows of `n` (`full`).
-fn weight(e: &Expr, key: &str, n: usize, dim: &str, full: bool, errs: &mut Errors) -> Option<Vec<Vec<f64>>> {
+fn weight(
+    e: &Expr,
+    key: &str,
+    n: usize,
+    dim: &str,
+    full: bool,
+    errs: &mut Errors,
+) -> Option<Vec<Vec<f64>>> {
     if !full {
         let d = vector(e, key, n, dim, errs)?;
         if let Some(i) = d.iter().position(|&v| v < 0.0) {
-            errs.push(syn::spanned::Spanned::span(e), format!("`{key}` entry {i} is negative; weights must be >= 0"));
+            errs.push(
+                syn::spanned::Spanned::span(e),
+                format!("`{key}` entry {i} is negative; weights must be >= 0"),
+            );
             return None;
         }
-        return Some((0..n).map(|i| (0..n).map(|j| if i == j { d[i] } else { 0.0 }).collect()).collect());
+        return Some(
+            (0..n)
+                .map(|i| (0..n).map(|j| if i == j { d[i] } else { 0.0 }).collect())
+                .collect(),
+        );
     }
     let Expr::Array(ExprArray { elems, .. }) = e else {
-        errs.push(syn::spanned::Spanned::span(e), format!("`{key}` expects {n} rows of {n} numbers ({dim}) with `cost = full`"));
+        errs.push(
+            syn::spanned::Spanned::span(e),
+            format!("`{key}` expects {n} rows of {n} numbers ({dim}) with `cost = full`"),
+        );
         return None;
     };
     if elems.len() != n {
-        errs.push(syn::spanned::Spanned::span(e), format!("`{key}` has {} rows, expected {n} ({dim})", elems.len()));
+        errs.push(
+            syn::spanned::Spanned::span(e),
+            format!("`{key}` has {} rows, expected {n} ({dim})", elems.len()),
+        );
         return None;
     }
     let mut rows = Vec::with_capacity(n);
@@ -128,7 +196,13 @@ fn weight(e: &Expr, key: &str, n: usize, dim: &str, full: bool, errs: &mut Error
     for i in 0..n {
         for j in 0..i {
             if (rows[i][j] - rows[j][i]).abs() > 1e-12 * (rows[i][j].abs() + rows[j][i].abs()) {
-                errs.push(syn::spanned::Spanned::span(e), format!("`{key}` is not symmetric: [{i}][{j}] = {} but [{j}][{i}] = {}", rows[i][j], rows[j][i]));
+                errs.push(
+                    syn::spanned::Spanned::span(e),
+                    format!(
+                        "`{key}` is not symmetric: [{i}][{j}] = {} but [{j}][{i}] = {}",
+                        rows[i][j], rows[j][i]
+                    ),
+                );
                 return None;
             }
         }
@@ -143,11 +217,17 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
     for e in &raw.entries {
         let k = e.key.to_string();
         if !KEYS.contains(&k.as_str()) {
-            errs.push(e.key.span(), format!("unknown key `{k}`; expected one of: {}", KEYS.join(", ")));
+            errs.push(
+                e.key.span(),
+                format!("unknown key `{k}`; expected one of: {}", KEYS.join(", ")),
+            );
             continue;
         }
         if seen.iter().any(|(s, _)| *s == k) {
-            errs.push(e.key.span(), format!("duplicate key `{k}`: each key may appear once"));
+            errs.push(
+                e.key.span(),
+                format!("duplicate key `{k}`: each key may appear once"),
+            );
             continue;
         }
         seen.push((k.clone(), e.key.span()));
@@ -164,7 +244,10 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
         let e = e?;
         let v = int(e, name, errs)?;
         if v == 0 {
-            errs.push(syn::spanned::Spanned::span(e), format!("`{name}` must be at least 1, found 0"));
+            errs.push(
+                syn::spanned::Spanned::span(e),
+                format!("`{name}` must be at least 1, found 0"),
+            );
             return None;
         }
         Some(v)
@@ -174,18 +257,41 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
     let horizon = positive("horizon", required("horizon", &mut errs), &mut errs);
     if let Some(h) = horizon {
         if h > 1000 {
-            errs.push(syn::spanned::Spanned::span(get["horizon"]), format!("`horizon` = {h} is larger than the supported 1000"));
+            errs.push(
+                syn::spanned::Spanned::span(get["horizon"]),
+                format!("`horizon` = {h} is larger than the supported 1000"),
+            );
         }
     }
-    let solver = required("solver", &mut errs).and_then(|e| ident(e, "solver", &["fista", "admm"], &mut errs)).map(|id| if id == "fista" { Solver::Fista } else { Solver::Admm });
-    let input_rows = get.get("input_rows").map_or(Some(0), |e| int(e, "input_rows", &mut errs));
-    let state_rows = get.get("state_rows").map_or(Some(0), |e| int(e, "state_rows", &mut errs));
-    let full = get.get("cost").and_then(|e| ident(e, "cost", &["diagonal", "full"], &mut errs)).is_some_and(|id| id == "full");
+    let solver = required("solver", &mut errs)
+        .and_then(|e| ident(e, "solver", &["fista", "admm"], &mut errs))
+        .map(|id| {
+            if id == "fista" {
+                Solver::Fista
+            } else {
+                Solver::Admm
+            }
+        });
+    let input_rows = get
+        .get("input_rows")
+        .map_or(Some(0), |e| int(e, "input_rows", &mut errs));
+    let state_rows = get
+        .get("state_rows")
+        .map_or(Some(0), |e| int(e, "state_rows", &mut errs));
+    let full = get
+        .get("cost")
+        .and_then(|e| ident(e, "cost", &["diagonal", "full"], &mut errs))
+        .is_some_and(|id| id == "full");
     let rate_from_previous = match get.get("rate_from_previous") {
         None => false,
-        Some(Expr::Lit(ExprLit { lit: Lit::Bool(b), .. })) => b.value,
+        Some(Expr::Lit(ExprLit {
+            lit: Lit::Bool(b), ..
+        })) => b.value,
         Some(e) => {
-            errs.push(syn::spanned::Spanned::span(*e), "`rate_from_previous` expects `true` or `false`");
+            errs.push(
+                syn::spanned::Spanned::span(*e),
+                "`rate_from_previous` expects `true` or `false`",
+            );
             false
         }
     };
@@ -196,12 +302,20 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
     }
     if let (Some(Solver::Fista), Some(m)) = (solver, state_rows) {
         if m > 0 {
-            errs.push(syn::spanned::Spanned::span(get["state_rows"]), "`state_rows` needs `solver = admm`: FISTA projects onto input sets only");
+            errs.push(
+                syn::spanned::Spanned::span(get["state_rows"]),
+                "`state_rows` needs `solver = admm`: FISTA projects onto input sets only",
+            );
         }
     }
     let mut weights = [None, None, None, None];
     if let (Some(nx), Some(nu)) = (nx, nu) {
-        let dims = [("q", nx, "states"), ("qf", nx, "states"), ("r", nu, "inputs"), ("s", nu, "inputs")];
+        let dims = [
+            ("q", nx, "states"),
+            ("qf", nx, "states"),
+            ("r", nu, "inputs"),
+            ("s", nu, "inputs"),
+        ];
         for (slot, (key, n, what)) in weights.iter_mut().zip(dims) {
             if let Some(e) = get.get(key) {
                 *slot = weight(e, key, n, &format!("{what} = {n}"), full, &mut errs);
@@ -209,16 +323,26 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
         }
     }
     if !raw.item.fields.is_empty() {
-        errs.push(syn::spanned::Spanned::span(&raw.item.fields), "#[condensed_mpc] expects a unit struct, such as `pub struct TrackingQp;`");
+        errs.push(
+            syn::spanned::Spanned::span(&raw.item.fields),
+            "#[condensed_mpc] expects a unit struct, such as `pub struct TrackingQp;`",
+        );
     }
     if !raw.item.generics.params.is_empty() {
-        errs.push(syn::spanned::Spanned::span(&raw.item.generics), "#[condensed_mpc] does not take generics");
+        errs.push(
+            syn::spanned::Spanned::span(&raw.item.generics),
+            "#[condensed_mpc] does not take generics",
+        );
     }
     if let Some(e) = errs.0 {
         return Err(e);
     }
     let (nx, nu) = (nx.unwrap(), nu.unwrap());
-    let eye = |n: usize| -> Vec<Vec<f64>> { (0..n).map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect()).collect() };
+    let eye = |n: usize| -> Vec<Vec<f64>> {
+        (0..n)
+            .map(|i| (0..n).map(|j| f64::from(u8::from(i == j))).collect())
+            .collect()
+    };
     let [q, qf, r, s] = weights;
     let q = q.unwrap_or_else(|| eye(nx));
     Ok(Spec {

@@ -28,8 +28,20 @@ pub struct Raw {
 }
 
 pub fn parse(attr: TokenStream, item: TokenStream) -> syn::Result<Raw> {
-    let attr_span = if attr.is_empty() { Span::call_site() } else { attr.clone().into_iter().next().map_or(Span::call_site(), |t| t.span()) };
-    let entries = syn::parse::Parser::parse2(Punctuated::<Entry, Token![,]>::parse_terminated, attr)?;
+    let attr_span = if attr.is_empty() {
+        Span::call_site()
+    } else {
+        attr.clone()
+            .into_iter()
+            .next()
+            .map_or(Span::call_site(), |t| t.span())
+    };
+    let entries =
+        syn::parse::Parser::parse2(Punctuated::<Entry, Token![,]>::parse_terminated, attr)?;
     let item: ItemStruct = syn::parse2(item)?;
-    Ok(Raw { entries: entries.into_iter().collect(), item, attr_span })
+    Ok(Raw {
+        entries: entries.into_iter().collect(),
+        item,
+        attr_span,
+    })
 }

@@ -12,12 +12,22 @@ fn main() {
         symv(std::hint::black_box(&p), std::hint::black_box(&x), &mut y);
     }
     println!("symv 40x40: {:.1} ns", t.elapsed().as_nanos() as f64 / 1e6);
-    let set = StagePolygon::<2>::new(0, [0.0, -0.4], [0.4, 0.4], &[[1.0, 0.8], [1.0, -0.8]], &[0.6, 0.6]).unwrap();
+    let set = StagePolygon::<2>::new(
+        0,
+        [0.0, -0.4],
+        [0.4, 0.4],
+        &[[1.0, 0.8], [1.0, -0.8]],
+        &[0.6, 0.6],
+    )
+    .unwrap();
     let t = Instant::now();
     let mut u = [0.0; 2];
     for k in 0..1_000_000 {
         u = [0.5 + 1e-9 * k as f64, 0.3];
         set.project(std::hint::black_box(&mut u));
     }
-    println!("project (vertex case): {:.1} ns {u:?}", t.elapsed().as_nanos() as f64 / 1e6);
+    println!(
+        "project (vertex case): {:.1} ns {u:?}",
+        t.elapsed().as_nanos() as f64 / 1e6
+    );
 }

@@ -18,7 +18,13 @@ pub struct KinematicLimits {
 
 impl Default for KinematicLimits {
     fn default() -> Self {
-        Self { v_min: 0.0, v_max: 0.4, w_max: 0.4, k_vw: 0.8, v_lim: 0.6 }
+        Self {
+            v_min: 0.0,
+            v_max: 0.4,
+            w_max: 0.4,
+            k_vw: 0.8,
+            v_lim: 0.6,
+        }
     }
 }
 
@@ -34,6 +40,9 @@ impl KinematicLimits {
     /// The linear rows `G u <= h` of the diamond for `u = (v, w)`: `v + k w <= v_lim`,
     /// `v - k w <= v_lim`.
     pub fn diamond_rows(&self) -> ([[f64; 2]; 2], [f64; 2]) {
-        ([[1.0, self.k_vw], [1.0, -self.k_vw]], [self.v_lim, self.v_lim])
+        (
+            [[1.0, self.k_vw], [1.0, -self.k_vw]],
+            [self.v_lim, self.v_lim],
+        )
     }
 }

@@ -41,7 +41,13 @@ pub struct NmpcSettings {
 
 impl Default for NmpcSettings {
     fn default() -> Self {
-        Self { mode: NmpcMode::Sqp, max_sqp_iter: 20, step_tol: 1e-9, line_search: true, exact_hessian: false }
+        Self {
+            mode: NmpcMode::Sqp,
+            max_sqp_iter: 20,
+            step_tol: 1e-9,
+            line_search: true,
+            exact_hessian: false,
+        }
     }
 }
 
@@ -97,7 +103,11 @@ pub struct Nmpc<S: LtvQp<3, 2>> {
 /// One step of the discrete unicycle.
 #[inline]
 pub fn unicycle_step(z: &[f64; 3], u: &[f64; 2], dt: f64) -> [f64; 3] {
-    [z[0] + dt * z[2].cos() * u[0], z[1] + dt * z[2].sin() * u[0], z[2] + dt * u[1]]
+    [
+        z[0] + dt * z[2].cos() * u[0],
+        z[1] + dt * z[2].sin() * u[0],
+        z[2] + dt * u[1],
+    ]
 }
 
 impl<S: LtvQp<3, 2>> Nmpc<S> {
@@ -107,10 +117,18 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
     /// [`SetupError::BadSetting`] for invalid settings.
     pub fn new(qp: S, settings: NmpcSettings) -> Result<Self, SetupError> {
         if settings.max_sqp_iter == 0 {
-            return Err(SetupError::BadSetting { name: "max_sqp_iter", value: 0.0, reason: "must be >= 1" });
+            return Err(SetupError::BadSetting {
+                name: "max_sqp_iter",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
         }
         if !(settings.step_tol.is_finite() && settings.step_tol >= 0.0) {
-            return Err(SetupError::BadSetting { name: "step_tol", value: settings.step_tol, reason: "must be finite and >= 0" });
+            return Err(SetupError::BadSetting {
+                name: "step_tol",
+                value: settings.step_tol,
+                reason: "must be finite and >= 0",
+            });
         }
         let h = qp.horizon();
         Ok(Self {
@@ -175,7 +193,14 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
         self.cost_of(&self.z, &self.u, refs, u_ref, u_prev)
     }
 
-    fn cost_of(&self, z: &[f64], u: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>) -> f64 {
+    fn cost_of(
+        &self,
+        z: &[f64],
+        u: &[f64],
+        refs: &[f64],
+        u_ref: &[f64],
+        u_prev: Option<&[f64]>,
+    ) -> f64 {
         let cd = self.qp.condenser();
         let w = cd.weights();
         let (qs, rs, ss) = cd.stage_scales();
@@ -183,7 +208,11 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
         let mut j = 0.0;
         for i in 1..=h {
             let m = if i == h { &w.qf } else { &w.q };
-            let e = [z[3 * i] - refs[3 * (i - 1)], z[3 * i + 1] - refs[3 * (i - 1) + 1], z[3 * i + 2] - refs[3 * (i - 1) + 2]];
+            let e = [
+                z[3 * i] - refs[3 * (i - 1)],
+                z[3 * i + 1] - refs[3 * (i - 1) + 1],
+                z[3 * i + 2] - refs[3 * (i - 1) + 2],
+            ];
             j += qs[i - 1] * quad3(m, &e);
         }
         for i in 0..h {
@@ -217,7 +246,11 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
         let mut lam = [0.0; 3];
         for i in (1..=h).rev() {
             let m = if i == h { &w.qf } else { &w.q };
-            let e = [self.z[3 * i] - refs[3 * (i - 1)], self.z[3 * i + 1] - refs[3 * (i - 1) + 1], self.z[3 * i + 2] - refs[3 * (i - 1) + 2]];
+            let e = [
+                self.z[3 * i] - refs[3 * (i - 1)],
+                self.z[3 * i + 1] - refs[3 * (i - 1) + 1],
+                self.z[3 * i + 2] - refs[3 * (i - 1) + 2],
+            ];
             let mut next = [0.0; 3];
             for r in 0..3 {
                 next[r] = 2.0 * qs[i - 1] * (m[r][0] * e[0] + m[r][1] * e[1] + m[r][2] * e[2]);
@@ -262,11 +295,32 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
     ///
     /// # Panics
     /// When a slice has the wrong length.
-    pub fn solve(&mut self, z0: &[f64; 3], refs: &[f64], u_ref: &[f64], dt: &[f64], u_prev: Option<&[f64]>, start: NmpcStart) -> NmpcInfo {
+    pub fn solve(
+        &mut self,
+        z0: &[f64; 3],
+        refs: &[f64],
+        u_ref: &[f64],
+        dt: &[f64],
+        u_prev: Option<&[f64]>,
+        start: NmpcStart,
+    ) -> NmpcInfo {
         let h = self.h;
         assert!(refs.len() == 3 * h && u_ref.len() == 2 * h && dt.len() == h);
-        let bad = NmpcInfo { status: SolveStatus::NumericalError, sqp_iterations: 0, qp_iterations: 0, objective: f64::NAN, step: f64::NAN };
-        if z0.iter().chain(refs).chain(u_ref).chain(dt).chain(u_prev.unwrap_or(&[])).any(|x| !x.is_finite()) {
+        let bad = NmpcInfo {
+            status: SolveStatus::NumericalError,
+            sqp_iterations: 0,
+            qp_iterations: 0,
+            objective: f64::NAN,
+            step: f64::NAN,
+        };
+        if z0
+            .iter()
+            .chain(refs)
+            .chain(u_ref)
+            .chain(dt)
+            .chain(u_prev.unwrap_or(&[]))
+            .any(|x| !x.is_finite())
+        {
             return bad;
         }
         match start {
@@ -274,14 +328,22 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 self.u.copy_within(2.., 0);
             }
             NmpcStart::Previous if self.has_solution => {}
-            NmpcStart::Given(u) if u.len() == 2 * h && u.iter().all(|x| x.is_finite()) => self.u.copy_from_slice(u),
+            NmpcStart::Given(u) if u.len() == 2 * h && u.iter().all(|x| x.is_finite()) => {
+                self.u.copy_from_slice(u)
+            }
             _ => self.u.copy_from_slice(u_ref),
         }
         let max_it = match self.settings.mode {
             NmpcMode::Sqp => self.settings.max_sqp_iter,
             NmpcMode::RealTimeIteration => 1,
         };
-        let mut info = NmpcInfo { status: SolveStatus::MaxIterations, sqp_iterations: 0, qp_iterations: 0, objective: f64::NAN, step: f64::INFINITY };
+        let mut info = NmpcInfo {
+            status: SolveStatus::MaxIterations,
+            sqp_iterations: 0,
+            qp_iterations: 0,
+            objective: f64::NAN,
+            step: f64::INFINITY,
+        };
         let mut exact = self.settings.exact_hessian && self.settings.mode == NmpcMode::Sqp;
         self.rollout(z0, dt);
         let mut j_cur = self.cost(refs, u_ref, u_prev);
@@ -303,7 +365,10 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             let mut updated = false;
             if exact {
                 self.second_order_terms(refs, dt);
-                updated = self.qp.update_model_with_hessian(&self.a, &self.b, &self.c, &self.extra).is_ok();
+                updated = self
+                    .qp
+                    .update_model_with_hessian(&self.a, &self.b, &self.c, &self.extra)
+                    .is_ok();
                 if !updated {
                     exact = false;
                 }
@@ -312,10 +377,15 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 info.status = SolveStatus::NumericalError;
                 break;
             }
-            let qi = self.qp.solve(z0, refs, u_ref, u_prev, WarmStart::Given(&self.u));
+            let qi = self
+                .qp
+                .solve(z0, refs, u_ref, u_prev, WarmStart::Given(&self.u));
             info.sqp_iterations = it + 1;
             info.qp_iterations += qi.iterations;
-            if matches!(qi.status, SolveStatus::NumericalError | SolveStatus::NotSetUp) {
+            if matches!(
+                qi.status,
+                SolveStatus::NumericalError | SolveStatus::NotSetUp
+            ) {
                 if exact {
                     exact = false;
                     continue;
@@ -324,21 +394,30 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 break;
             }
             let qp_ok = qi.status == SolveStatus::Solved;
-            let full: f64 = self.u.iter().zip(self.qp.solution()).fold(0.0, |m, (u, s)| m.max((s - u).abs()));
+            let full: f64 = self
+                .u
+                .iter()
+                .zip(self.qp.solution())
+                .fold(0.0, |m, (u, s)| m.max((s - u).abs()));
             info.step = full;
             if self.settings.mode == NmpcMode::RealTimeIteration || !self.settings.line_search {
                 self.u.copy_from_slice(self.qp.solution());
                 self.rollout(z0, dt);
                 j_cur = self.cost(refs, u_ref, u_prev);
                 if self.settings.mode == NmpcMode::RealTimeIteration {
-                    info.status = if qp_ok { SolveStatus::Solved } else { qi.status };
+                    info.status = if qp_ok {
+                        SolveStatus::Solved
+                    } else {
+                        qi.status
+                    };
                     break;
                 }
             } else {
                 let mut alpha = 1.0;
                 let mut accepted = false;
                 for _ in 0..30 {
-                    for ((uc, u), s) in self.u_cand.iter_mut().zip(&self.u).zip(self.qp.solution()) {
+                    for ((uc, u), s) in self.u_cand.iter_mut().zip(&self.u).zip(self.qp.solution())
+                    {
                         *uc = u + alpha * (s - u);
                     }
                     rollout_into(z0, &self.u_cand, dt, &mut self.z_cand);
@@ -359,7 +438,11 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                         continue;
                     }
                     // No decrease along a descent direction: converged to rounding.
-                    info.status = if qp_ok { SolveStatus::Solved } else { qi.status };
+                    info.status = if qp_ok {
+                        SolveStatus::Solved
+                    } else {
+                        qi.status
+                    };
                     break;
                 }
             }
@@ -368,7 +451,11 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 break;
             }
             if it + 1 == max_it {
-                info.status = if qp_ok { SolveStatus::MaxIterations } else { qi.status };
+                info.status = if qp_ok {
+                    SolveStatus::MaxIterations
+                } else {
+                    qi.status
+                };
             }
         }
         if info.status == SolveStatus::NumericalError || self.u.iter().any(|x| !x.is_finite()) {
@@ -425,10 +512,21 @@ mod tests {
         let w = Weights::<3, 2>::diagonal([1.0, 1.0, 0.01], [0.5, 0.023], [0.1, 0.05]);
         let set = InputSet::uniform(h, [-10.0, -10.0], [10.0, 10.0], &[], &[]);
         let qp = FistaQp::<3, 2>::new(h, w, &set, FistaSettings::default()).unwrap();
-        let mut nm = Nmpc::new(qp, NmpcSettings { exact_hessian: true, ..NmpcSettings::default() }).unwrap();
+        let mut nm = Nmpc::new(
+            qp,
+            NmpcSettings {
+                exact_hessian: true,
+                ..NmpcSettings::default()
+            },
+        )
+        .unwrap();
         let dt = vec![0.2, 0.15, 0.25, 0.2, 0.1];
-        let refs: Vec<f64> = (0..h).flat_map(|i| [0.3 * i as f64, 0.5 + 0.2 * i as f64, 1.0]).collect();
-        let u: Vec<f64> = (0..h).flat_map(|i| [0.3 + 0.05 * i as f64, 0.4 - 0.1 * i as f64]).collect();
+        let refs: Vec<f64> = (0..h)
+            .flat_map(|i| [0.3 * i as f64, 0.5 + 0.2 * i as f64, 1.0])
+            .collect();
+        let u: Vec<f64> = (0..h)
+            .flat_map(|i| [0.3 + 0.05 * i as f64, 0.4 - 0.1 * i as f64])
+            .collect();
         let u_ref = vec![0.4, 0.0, 0.4, 0.0, 0.4, 0.0, 0.4, 0.0, 0.4, 0.0];
         let z0 = [0.1, -0.2, 0.3];
         nm.u.copy_from_slice(&u);
@@ -438,7 +536,17 @@ mod tests {
             let (th, v) = (nm.z[3 * i + 2], nm.u[2 * i]);
             let (s, c) = th.sin_cos();
             let t = dt[i];
-            nm.a[9 * i..9 * i + 9].copy_from_slice(&[1.0, 0.0, -t * v * s, 0.0, 1.0, t * v * c, 0.0, 0.0, 1.0]);
+            nm.a[9 * i..9 * i + 9].copy_from_slice(&[
+                1.0,
+                0.0,
+                -t * v * s,
+                0.0,
+                1.0,
+                t * v * c,
+                0.0,
+                0.0,
+                1.0,
+            ]);
             nm.b[6 * i..6 * i + 6].copy_from_slice(&[t * c, 0.0, t * s, 0.0, 0.0, t]);
             nm.c[3 * i] = t * v * th * s;
             nm.c[3 * i + 1] = -t * v * th * c;
@@ -465,10 +573,15 @@ mod tests {
                     up[j] += dj;
                     cost(up)
                 };
-                let hij = (f(eps, eps, &mut up) - f(eps, -eps, &mut up) - f(-eps, eps, &mut up) + f(-eps, -eps, &mut up)) / (4.0 * eps * eps);
+                let hij = (f(eps, eps, &mut up) - f(eps, -eps, &mut up) - f(-eps, eps, &mut up)
+                    + f(-eps, -eps, &mut up))
+                    / (4.0 * eps * eps);
                 worst = worst.max((hij - p[j * n + i]).abs());
             }
         }
-        assert!(worst < 1e-5, "exact Hessian differs from finite differences by {worst:e}");
+        assert!(
+            worst < 1e-5,
+            "exact Hessian differs from finite differences by {worst:e}"
+        );
     }
 }

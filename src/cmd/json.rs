@@ -12,11 +12,16 @@ pub type Object = Map<String, Value>;
 /// # Errors
 /// [`CliError::Input`] for a missing file, malformed JSON or a non-object top level.
 pub fn read_object(path: &Path) -> Result<Object, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
-    let v: Value = serde_json::from_str(&text).map_err(|e| CliError::Input(format!("{}: malformed JSON: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
+    let v: Value = serde_json::from_str(&text)
+        .map_err(|e| CliError::Input(format!("{}: malformed JSON: {e}", path.display())))?;
     match v {
         Value::Object(m) => Ok(m),
-        _ => Err(CliError::Input(format!("{}: the top level must be a JSON object", path.display()))),
+        _ => Err(CliError::Input(format!(
+            "{}: the top level must be a JSON object",
+            path.display()
+        ))),
     }
 }
 
@@ -45,13 +50,24 @@ pub fn f64_key(o: &Object, key: &str) -> Result<f64, CliError> {
 /// # Errors
 /// [`CliError::Input`] naming the key.
 pub fn vec_of(key: &str, v: &Value, len: Option<usize>) -> Result<Vec<f64>, CliError> {
-    let arr = v.as_array().ok_or_else(|| bad(key, format!("expected an array of numbers, found {}", short(v))))?;
+    let arr = v.as_array().ok_or_else(|| {
+        bad(
+            key,
+            format!("expected an array of numbers, found {}", short(v)),
+        )
+    })?;
     if let Some(n) = len {
         if arr.len() != n {
-            return Err(bad(key, format!("expected {n} numbers, found {}", arr.len())));
+            return Err(bad(
+                key,
+                format!("expected {n} numbers, found {}", arr.len()),
+            ));
         }
     }
-    arr.iter().enumerate().map(|(i, x)| number(&format!("{key}[{i}]"), x)).collect()
+    arr.iter()
+        .enumerate()
+        .map(|(i, x)| number(&format!("{key}[{i}]"), x))
+        .collect()
 }
 
 /// A required vector.
@@ -66,15 +82,28 @@ pub fn vec_key(o: &Object, key: &str, len: Option<usize>) -> Result<Vec<f64>, Cl
 ///
 /// # Errors
 /// [`CliError::Input`] naming the key.
-pub fn mat_key(o: &Object, key: &str, rows: Option<usize>, cols: Option<usize>) -> Result<Vec<Vec<f64>>, CliError> {
+pub fn mat_key(
+    o: &Object,
+    key: &str,
+    rows: Option<usize>,
+    cols: Option<usize>,
+) -> Result<Vec<Vec<f64>>, CliError> {
     let v = o.get(key).ok_or_else(|| bad(key, "missing"))?;
-    let arr = v.as_array().ok_or_else(|| bad(key, format!("expected an array of rows, found {}", short(v))))?;
+    let arr = v.as_array().ok_or_else(|| {
+        bad(
+            key,
+            format!("expected an array of rows, found {}", short(v)),
+        )
+    })?;
     if let Some(n) = rows {
         if arr.len() != n {
             return Err(bad(key, format!("expected {n} rows, found {}", arr.len())));
         }
     }
-    arr.iter().enumerate().map(|(i, r)| vec_of(&format!("{key}[{i}]"), r, cols)).collect()
+    arr.iter()
+        .enumerate()
+        .map(|(i, r)| vec_of(&format!("{key}[{i}]"), r, cols))
+        .collect()
 }
 
 /// `dt` as one number or one per step.
@@ -83,7 +112,11 @@ pub fn mat_key(o: &Object, key: &str, rows: Option<usize>, cols: Option<usize>) 
 /// [`CliError::Input`] naming the key.
 pub fn dt_key(o: &Object, key: &str, steps: usize) -> Result<Vec<f64>, CliError> {
     let v = o.get(key).ok_or_else(|| bad(key, "missing"))?;
-    let dt = if v.is_array() { vec_of(key, v, Some(steps))? } else { vec![number(key, v)?; steps] };
+    let dt = if v.is_array() {
+        vec_of(key, v, Some(steps))?
+    } else {
+        vec![number(key, v)?; steps]
+    };
     if let Some(i) = dt.iter().position(|&x| x < 0.0) {
         return Err(bad(key, format!("step {i} is {} < 0", dt[i])));
     }
@@ -94,9 +127,23 @@ pub fn dt_key(o: &Object, key: &str, steps: usize) -> Result<Vec<f64>, CliError>
 ///
 /// # Errors
 /// [`CliError::Input`] naming the key.
-pub fn weight_key<const N: usize>(o: &Object, key: &str, default: [[f64; N]; N]) -> Result<[[f64; N]; N], CliError> {
-    let Some(v) = o.get(key) else { return Ok(default) };
-    let arr = v.as_array().ok_or_else(|| bad(key, format!("expected {N} numbers or {N} rows of {N}, found {}", short(v))))?;
+pub fn weight_key<const N: usize>(
+    o: &Object,
+    key: &str,
+    default: [[f64; N]; N],
+) -> Result<[[f64; N]; N], CliError> {
+    let Some(v) = o.get(key) else {
+        return Ok(default);
+    };
+    let arr = v.as_array().ok_or_else(|| {
+        bad(
+            key,
+            format!(
+                "expected {N} numbers or {N} rows of {N}, found {}",
+                short(v)
+            ),
+        )
+    })?;
     let mut m = [[0.0; N]; N];
     if arr.iter().all(|x| x.is_number()) {
         let d = vec_of(key, v, Some(N))?;

@@ -13,9 +13,11 @@ use std::time::Instant;
 
 /// Solve one tracking NMPC problem (`equ:MPC_new`) given as JSON.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Example:\n  agv nmpc --problem ../shared/anchors/reference/tracking_nmpc_result.json\n\n\
+#[command(
+    after_help = "Example:\n  agv nmpc --problem ../shared/anchors/reference/tracking_nmpc_result.json\n\n\
 Keys: z0 (3), r (H+1 rows of 3: r_0..r_H), u_ref (2), dt (number or H numbers), optional u_prev (2);\n\
-optional overrides Q (3 or 3x3), R (2 or 2x2), S (2 or 2x2), v_min, v_max, w_max, k_vw, v_lim.")]
+optional overrides Q (3 or 3x3), R (2 or 2x2), S (2 or 2x2), v_min, v_max, w_max, k_vw, v_lim."
+)]
 pub struct Args {
     /// The problem file.
     #[arg(long)]
@@ -74,7 +76,10 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
     let z0 = vec_key(o, "z0", Some(3))?;
     let r = mat_key(o, "r", None, Some(3))?;
     if r.len() < 2 {
-        return Err(CliError::Input(format!("key `r`: expected H+1 >= 2 rows (r_0..r_H), found {}", r.len())));
+        return Err(CliError::Input(format!(
+            "key `r`: expected H+1 >= 2 rows (r_0..r_H), found {}",
+            r.len()
+        )));
     }
     let h = r.len() - 1;
     let u_ref = vec_key(o, "u_ref", Some(2))?;
@@ -87,11 +92,25 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
         }
     };
     let base = anchor_weights();
-    let mut weights = Weights { q: weight_key(o, "Q", base.q)?, qf: base.qf, r: weight_key(o, "R", base.r)?, s: weight_key(o, "S", base.s)?, rate_from_previous: u_prev.is_some() };
+    let mut weights = Weights {
+        q: weight_key(o, "Q", base.q)?,
+        qf: base.qf,
+        r: weight_key(o, "R", base.r)?,
+        s: weight_key(o, "S", base.s)?,
+        rate_from_previous: u_prev.is_some(),
+    };
     weights.qf = weights.q;
-    weights.validate().map_err(|e| CliError::Input(format!("weights: {e}")))?;
+    weights
+        .validate()
+        .map_err(|e| CliError::Input(format!("weights: {e}")))?;
     let mut limits = KinematicLimits::default();
-    for (key, slot) in [("v_min", &mut limits.v_min), ("v_max", &mut limits.v_max), ("w_max", &mut limits.w_max), ("k_vw", &mut limits.k_vw), ("v_lim", &mut limits.v_lim)] {
+    for (key, slot) in [
+        ("v_min", &mut limits.v_min),
+        ("v_max", &mut limits.v_max),
+        ("w_max", &mut limits.w_max),
+        ("k_vw", &mut limits.k_vw),
+        ("v_lim", &mut limits.v_lim),
+    ] {
         if o.contains_key(key) {
             *slot = f64_key(o, key)?;
         }
@@ -108,14 +127,40 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
 }
 
 fn run_nmpc<S: LtvQp<3, 2>>(qp: S, p: &Problem, rti: bool) -> Result<NmpcResult, CliError> {
-    let settings = NmpcSettings { mode: if rti { agv_runtime::nmpc::NmpcMode::RealTimeIteration } else { agv_runtime::nmpc::NmpcMode::Sqp }, ..NmpcSettings::default() };
+    let settings = NmpcSettings {
+        mode: if rti {
+            agv_runtime::nmpc::NmpcMode::RealTimeIteration
+        } else {
+            agv_runtime::nmpc::NmpcMode::Sqp
+        },
+        ..NmpcSettings::default()
+    };
     let mut nmpc = Nmpc::new(qp, settings).map_err(|e| CliError::Internal(e.to_string()))?;
     let t0 = Instant::now();
-    let info = nmpc.solve(&p.z0, &p.refs, &p.u_ref, &p.dt, p.u_prev.as_ref().map(|u| &u[..]), NmpcStart::Reference);
+    let info = nmpc.solve(
+        &p.z0,
+        &p.refs,
+        &p.u_ref,
+        &p.dt,
+        p.u_prev.as_ref().map(|u| &u[..]),
+        NmpcStart::Reference,
+    );
     let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
-    let u = nmpc.inputs().chunks_exact(2).map(|c| [c[0], c[1]]).collect();
-    let z = nmpc.states()[3..].chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    Ok(NmpcResult { u, z, info, solve_time_us })
+    let u = nmpc
+        .inputs()
+        .chunks_exact(2)
+        .map(|c| [c[0], c[1]])
+        .collect();
+    let z = nmpc.states()[3..]
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    Ok(NmpcResult {
+        u,
+        z,
+        info,
+        solve_time_us,
+    })
 }
 
 /// Solves a problem: the generated H = 20 solver when H = 20, the run-time FISTA otherwise.
@@ -125,12 +170,24 @@ fn run_nmpc<S: LtvQp<3, 2>>(qp: S, p: &Problem, rti: bool) -> Result<NmpcResult,
 pub fn solve(p: &Problem, rti: bool) -> Result<NmpcResult, CliError> {
     let h = p.dt.len();
     let set = InputSet::from_limits(h, &p.limits);
-    let settings = FistaSettings { eps_abs: 1e-10, max_iter: 20000, ..FistaSettings::default() };
+    let settings = FistaSettings {
+        eps_abs: 1e-10,
+        max_iter: 20000,
+        ..FistaSettings::default()
+    };
     let limits_err = |e| CliError::Input(format!("the limits admit no motion: {e}"));
     if h == UnicycleFista20::HORIZON {
-        run_nmpc(UnicycleFista20::new(p.weights, &set, settings).map_err(limits_err)?, p, rti)
+        run_nmpc(
+            UnicycleFista20::new(p.weights, &set, settings).map_err(limits_err)?,
+            p,
+            rti,
+        )
     } else {
-        run_nmpc(FistaQp::<3, 2>::new(h, p.weights, &set, settings).map_err(limits_err)?, p, rti)
+        run_nmpc(
+            FistaQp::<3, 2>::new(h, p.weights, &set, settings).map_err(limits_err)?,
+            p,
+            rti,
+        )
     }
 }
 
@@ -150,6 +207,9 @@ pub fn run(a: Args) -> Result<(), CliError> {
         "solve_time_us": r.solve_time_us,
         "status": r.info.status.as_str(),
     });
-    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?
+    );
     Ok(())
 }

@@ -13,7 +13,9 @@ use std::time::Instant;
 
 /// Plan a timed trajectory on a ROS map from a start pose through optional waypoints to a goal.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Example:\n  agv plan --map ../shared/maps/warehouse.yaml --start 0,0,0 --goal 3,2,1.57 --out out/plan\n  agv plan --map builtin --start 1,1,0 --waypoint 17,5.8,0 --goal 1,10.8,1.57 --out out/paper")]
+#[command(
+    after_help = "Example:\n  agv plan --map ../shared/maps/warehouse.yaml --start 0,0,0 --goal 3,2,1.57 --out out/plan\n  agv plan --map builtin --start 1,1,0 --waypoint 17,5.8,0 --goal 1,10.8,1.57 --out out/paper"
+)]
 pub struct Args {
     /// ROS map_server YAML file, or `builtin` for the project's own warehouse map.
     #[arg(long)]
@@ -43,12 +45,21 @@ pub struct Args {
 /// # Errors
 /// [`CliError::Input`] naming the argument.
 pub fn parse_pose(name: &str, s: &str) -> Result<Pose, CliError> {
-    let v: Vec<f64> = s.split(',').map(|x| x.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|e| CliError::Input(format!("--{name} {s:?}: {e}; expected X,Y,THETA")))?;
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| CliError::Input(format!("--{name} {s:?}: {e}; expected X,Y,THETA")))?;
     if v.len() != 3 {
-        return Err(CliError::Input(format!("--{name} {s:?}: expected 3 numbers X,Y,THETA, found {}", v.len())));
+        return Err(CliError::Input(format!(
+            "--{name} {s:?}: expected 3 numbers X,Y,THETA, found {}",
+            v.len()
+        )));
     }
     if v.iter().any(|x| !x.is_finite()) {
-        return Err(CliError::Input(format!("--{name} {s:?}: values must be finite")));
+        return Err(CliError::Input(format!(
+            "--{name} {s:?}: values must be finite"
+        )));
     }
     Ok(Pose::new(v[0], v[1], v[2]))
 }
@@ -91,20 +102,25 @@ pub struct Planned {
 /// # Errors
 /// [`CliError::Input`] for unplannable input (obstacle, unreachable, no motion).
 pub fn plan_poses(grid: &InflatedGrid, poses: &[Pose], vc: f64) -> Result<Planned, CliError> {
-    let settings = SmoothingSettings { v_c: vc, ..SmoothingSettings::default() };
+    let settings = SmoothingSettings {
+        v_c: vc,
+        ..SmoothingSettings::default()
+    };
     let (mut original, mut all_poses, mut smoothed_xy) = (Vec::new(), Vec::new(), Vec::new());
     let (mut t_plan, mut t_smooth) = (0.0, 0.0);
     let mut status = SmoothStatus::Smoothed;
     let mut original_length = 0.0;
     for (k, leg) in poses.windows(2).enumerate() {
         let t0 = Instant::now();
-        let path = astar::plan(grid, leg[0], leg[1]).map_err(|e| CliError::Input(format!("leg {k}: {e}")))?;
+        let path = astar::plan(grid, leg[0], leg[1])
+            .map_err(|e| CliError::Input(format!("leg {k}: {e}")))?;
         t_plan += t0.elapsed().as_secs_f64() * 1e3;
         original_length += path.length_m;
         original.extend_from_slice(&path.points);
         let t1 = Instant::now();
         let states: Vec<[f64; 3]> = if path.points.len() >= 2 {
-            let s = smooth_on_map(&path.points, grid, &settings).map_err(|e| CliError::Input(format!("leg {k}: smoothing: {e}")))?;
+            let s = smooth_on_map(&path.points, grid, &settings)
+                .map_err(|e| CliError::Input(format!("leg {k}: smoothing: {e}")))?;
             if s.status != SmoothStatus::Smoothed && status == SmoothStatus::Smoothed {
                 status = s.status;
             }
@@ -119,9 +135,17 @@ pub fn plan_poses(grid: &InflatedGrid, poses: &[Pose], vc: f64) -> Result<Planne
         all_poses.push(leg[1].to_array());
         smoothed_xy.extend(states.iter().map(|s| [s[0], s[1]]));
     }
-    let trajectory = velocity::plan(&all_poses, &KinematicLimits::default(), &VelocitySettings::default()).map_err(|e| CliError::Input(format!("velocity planning: {e}")))?;
+    let trajectory = velocity::plan(
+        &all_poses,
+        &KinematicLimits::default(),
+        &VelocitySettings::default(),
+    )
+    .map_err(|e| CliError::Input(format!("velocity planning: {e}")))?;
     let check = grid.check_polyline(&smoothed_xy);
-    let smoothed_length = smoothed_xy.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum();
+    let smoothed_length = smoothed_xy
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
     Ok(Planned {
         max_deviation_m: max_deviation(&smoothed_xy, &original),
         min_clearance_m: check.min_clearance_m,
@@ -141,26 +165,40 @@ pub fn plan_poses(grid: &InflatedGrid, poses: &[Pose], vc: f64) -> Result<Planne
 /// As [`plan_poses`], and for unwritable output.
 pub fn run(a: Args) -> Result<(), CliError> {
     if !(a.radius.is_finite() && a.radius >= 0.0) {
-        return Err(CliError::Input(format!("--radius {} must be finite and >= 0", a.radius)));
+        return Err(CliError::Input(format!(
+            "--radius {} must be finite and >= 0",
+            a.radius
+        )));
     }
     if !(a.vc.is_finite() && a.vc > 0.0 && a.vc <= KinematicLimits::default().v_max) {
-        return Err(CliError::Input(format!("--vc {} must lie in (0, {}]", a.vc, KinematicLimits::default().v_max)));
+        return Err(CliError::Input(format!(
+            "--vc {} must lie in (0, {}]",
+            a.vc,
+            KinematicLimits::default().v_max
+        )));
     }
     let mut poses = vec![parse_pose("start", &a.start)?];
     for w in &a.waypoint {
         poses.push(parse_pose("waypoint", w)?);
     }
     poses.push(parse_pose("goal", &a.goal)?);
-    let grid = load_map(&a.map)?.inflate(a.radius).map_err(|e| CliError::Input(format!("--radius: {e}")))?;
+    let grid = load_map(&a.map)?
+        .inflate(a.radius)
+        .map_err(|e| CliError::Input(format!("--radius: {e}")))?;
     let p = plan_poses(&grid, &poses, a.vc)?;
-    std::fs::create_dir_all(&a.out).map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
     let mut orig = String::from("x,y\n");
     for q in &p.original {
         orig.push_str(&format!("{},{}\n", q[0], q[1]));
     }
-    std::fs::write(a.out.join("original.csv"), orig).map_err(|e| CliError::Internal(e.to_string()))?;
-    let f = std::fs::File::create(a.out.join("trajectory.csv")).map_err(|e| CliError::Internal(e.to_string()))?;
-    p.trajectory.write_csv(std::io::BufWriter::new(f)).map_err(|e| CliError::Internal(e.to_string()))?;
+    std::fs::write(a.out.join("original.csv"), orig)
+        .map_err(|e| CliError::Internal(e.to_string()))?;
+    let f = std::fs::File::create(a.out.join("trajectory.csv"))
+        .map_err(|e| CliError::Internal(e.to_string()))?;
+    p.trajectory
+        .write_csv(std::io::BufWriter::new(f))
+        .map_err(|e| CliError::Internal(e.to_string()))?;
     let out = json!({
         "status": p.status.as_str(),
         "original_length_m": p.original_length_m,
@@ -171,6 +209,9 @@ pub fn run(a: Args) -> Result<(), CliError> {
         "min_clearance_m": p.min_clearance_m,
         "duration_s": p.trajectory.duration(),
     });
-    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?
+    );
     Ok(())
 }

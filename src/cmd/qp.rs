@@ -50,7 +50,11 @@ pub fn solve_file(path: &Path, eps: f64, max_iter: usize) -> Result<QpResult, Cl
     let g = mat_key(&o, "G", None, Some(N))?;
     let h = vec_key(&o, "h", Some(g.len()))?;
     if g.len() != 2 * H {
-        return Err(CliError::Input(format!("key `G`: the H = {H} solver takes 2 rows per stage ({} rows), found {}", 2 * H, g.len())));
+        return Err(CliError::Input(format!(
+            "key `G`: the H = {H} solver takes 2 rows per stage ({} rows), found {}",
+            2 * H,
+            g.len()
+        )));
     }
     // Assign each row to the stage whose two inputs it acts on.
     let mut rows: Vec<Vec<([f64; 2], f64)>> = vec![Vec::new(); H];
@@ -69,14 +73,20 @@ pub fn solve_file(path: &Path, eps: f64, max_iter: usize) -> Result<QpResult, Cl
     }
     for r in zero_rows {
         if h[r] < 0.0 {
-            return Err(CliError::Input(format!("key `h`: row {r} of G is zero and h[{r}] = {} < 0: infeasible", h[r])));
+            return Err(CliError::Input(format!(
+                "key `h`: row {r} of G is zero and h[{r}] = {} < 0: infeasible",
+                h[r]
+            )));
         }
         if let Some(st) = rows.iter_mut().find(|s| s.len() < 2) {
             st.push(([0.0, 0.0], h[r]));
         }
     }
     if let Some(s) = rows.iter().position(|s| s.len() != 2) {
-        return Err(CliError::Input(format!("key `G`: stage {s} has {} rows, the solver takes exactly 2 per stage", rows[s].len())));
+        return Err(CliError::Input(format!(
+            "key `G`: stage {s} has {} rows, the solver takes exactly 2 per stage",
+            rows[s].len()
+        )));
     }
     let mut set = InputSet::<2>::uniform(H, [0.0; 2], [0.0; 2], &[[0.0; 2]; 2], &[0.0; 2]);
     for i in 0..H {
@@ -87,8 +97,13 @@ pub fn solve_file(path: &Path, eps: f64, max_iter: usize) -> Result<QpResult, Cl
             set.h[2 * i + k] = rows[i][k].1;
         }
     }
-    let settings = FistaSettings { eps_abs: eps, max_iter, ..FistaSettings::default() };
-    let mut solver = UnicycleFista20::new(UnicycleFista20::default_weights(), &set, settings).map_err(|e| CliError::Input(format!("the input limits: {e}")))?;
+    let settings = FistaSettings {
+        eps_abs: eps,
+        max_iter,
+        ..FistaSettings::default()
+    };
+    let mut solver = UnicycleFista20::new(UnicycleFista20::default_weights(), &set, settings)
+        .map_err(|e| CliError::Input(format!("the input limits: {e}")))?;
     let mut pc = vec![0.0; N * N];
     for i in 0..N {
         for j in 0..N {
@@ -96,7 +111,9 @@ pub fn solve_file(path: &Path, eps: f64, max_iter: usize) -> Result<QpResult, Cl
         }
     }
     let qa: [f64; N] = q.try_into().expect("length checked");
-    solver.load_qp(&pc, &qa, c0).map_err(|e| CliError::Input(format!("key `P`: {e}")))?;
+    solver
+        .load_qp(&pc, &qa, c0)
+        .map_err(|e| CliError::Input(format!("key `P`: {e}")))?;
     let start: Vec<f64> = match o.get("u_ref") {
         Some(v) => {
             let ur = super::json::vec_of("u_ref", v, Some(2))?;
@@ -105,21 +122,37 @@ pub fn solve_file(path: &Path, eps: f64, max_iter: usize) -> Result<QpResult, Cl
         None => vec![0.0; N],
     };
     let info = solver.solve_qp(WarmStart::Given(&start));
-    Ok(QpResult { u: solver.inner().solution().to_vec(), info })
+    Ok(QpResult {
+        u: solver.inner().solution().to_vec(),
+        info,
+    })
 }
 
 fn vec_key_inf(o: &super::json::Object, key: &str) -> Result<Vec<f64>, CliError> {
     // Bounds may be +-inf, written as null or as large numbers; NaN is rejected.
-    let v = o.get(key).ok_or_else(|| CliError::Input(format!("key `{key}`: missing")))?;
-    let arr = v.as_array().ok_or_else(|| CliError::Input(format!("key `{key}`: expected an array of {N} numbers")))?;
+    let v = o
+        .get(key)
+        .ok_or_else(|| CliError::Input(format!("key `{key}`: missing")))?;
+    let arr = v
+        .as_array()
+        .ok_or_else(|| CliError::Input(format!("key `{key}`: expected an array of {N} numbers")))?;
     if arr.len() != N {
-        return Err(CliError::Input(format!("key `{key}`: expected {N} numbers, found {}", arr.len())));
+        return Err(CliError::Input(format!(
+            "key `{key}`: expected {N} numbers, found {}",
+            arr.len()
+        )));
     }
     arr.iter()
         .enumerate()
         .map(|(i, x)| match x {
-            serde_json::Value::Null => Ok(if key == "lb" { f64::NEG_INFINITY } else { f64::INFINITY }),
-            _ => x.as_f64().ok_or_else(|| CliError::Input(format!("key `{key}[{i}]`: expected a number, found {x}"))),
+            serde_json::Value::Null => Ok(if key == "lb" {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            }),
+            _ => x.as_f64().ok_or_else(|| {
+                CliError::Input(format!("key `{key}[{i}]`: expected a number, found {x}"))
+            }),
         })
         .collect()
 }
@@ -130,7 +163,10 @@ fn vec_key_inf(o: &super::json::Object, key: &str) -> Result<Vec<f64>, CliError>
 /// As [`solve_file`].
 pub fn run(a: Args) -> Result<(), CliError> {
     if !(a.eps.is_finite() && a.eps > 0.0) {
-        return Err(CliError::Input(format!("--eps {} must be finite and > 0", a.eps)));
+        return Err(CliError::Input(format!(
+            "--eps {} must be finite and > 0",
+            a.eps
+        )));
     }
     let r = solve_file(&a.problem, a.eps, a.max_iter)?;
     let u: Vec<[f64; 2]> = r.u.chunks_exact(2).map(|c| [c[0], c[1]]).collect();
@@ -142,6 +178,9 @@ pub fn run(a: Args) -> Result<(), CliError> {
         "status": r.info.status.as_str(),
         "residual": r.info.primal_residual,
     });
-    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?
+    );
     Ok(())
 }

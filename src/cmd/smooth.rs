@@ -11,7 +11,9 @@ use std::time::Instant;
 
 /// Smooth a path (x,y per line) by MPC (Algorithm 1) and time it.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Example:\n  agv smooth --path path.csv --out smoothed.csv\n  agv smooth --path path.csv --map ../shared/maps/depot.yaml --out smoothed.csv")]
+#[command(
+    after_help = "Example:\n  agv smooth --path path.csv --out smoothed.csv\n  agv smooth --path path.csv --map ../shared/maps/depot.yaml --out smoothed.csv"
+)]
 pub struct Args {
     /// CSV with x,y per line (a header line is skipped).
     #[arg(long)]
@@ -36,7 +38,8 @@ pub struct Args {
 /// # Errors
 /// [`CliError::Input`] naming the line.
 pub fn read_path(path: &Path) -> Result<Vec<[f64; 2]>, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::Input(format!("cannot read {}: {e}", path.display())))?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -44,20 +47,38 @@ pub fn read_path(path: &Path) -> Result<Vec<[f64; 2]>, CliError> {
             continue;
         }
         let parts: Vec<&str> = line.split(',').collect();
-        let parsed: Result<Vec<f64>, _> = parts.iter().take(2).map(|x| x.trim().parse::<f64>()).collect();
+        let parsed: Result<Vec<f64>, _> = parts
+            .iter()
+            .take(2)
+            .map(|x| x.trim().parse::<f64>())
+            .collect();
         match parsed {
             Ok(v) if v.len() == 2 => {
                 if !v.iter().all(|x| x.is_finite()) {
-                    return Err(CliError::Input(format!("{} line {}: non-finite value", path.display(), i + 1)));
+                    return Err(CliError::Input(format!(
+                        "{} line {}: non-finite value",
+                        path.display(),
+                        i + 1
+                    )));
                 }
                 out.push([v[0], v[1]]);
             }
             _ if i == 0 => continue,
-            _ => return Err(CliError::Input(format!("{} line {}: expected x,y, found {line:?}", path.display(), i + 1))),
+            _ => {
+                return Err(CliError::Input(format!(
+                    "{} line {}: expected x,y, found {line:?}",
+                    path.display(),
+                    i + 1
+                )))
+            }
         }
     }
     if out.len() < 2 {
-        return Err(CliError::Input(format!("{}: needs at least 2 waypoints, found {}", path.display(), out.len())));
+        return Err(CliError::Input(format!(
+            "{}: needs at least 2 waypoints, found {}",
+            path.display(),
+            out.len()
+        )));
     }
     Ok(out)
 }
@@ -68,25 +89,45 @@ pub fn read_path(path: &Path) -> Result<Vec<[f64; 2]>, CliError> {
 /// [`CliError::Input`] for a bad path, map or setting.
 pub fn run(a: Args) -> Result<(), CliError> {
     if !(a.vc.is_finite() && a.vc > 0.0 && a.vc <= KinematicLimits::default().v_max) {
-        return Err(CliError::Input(format!("--vc {} must lie in (0, {}]", a.vc, KinematicLimits::default().v_max)));
+        return Err(CliError::Input(format!(
+            "--vc {} must lie in (0, {}]",
+            a.vc,
+            KinematicLimits::default().v_max
+        )));
     }
     let path = read_path(&a.path)?;
-    let settings = SmoothingSettings { v_c: a.vc, ..SmoothingSettings::default() };
+    let settings = SmoothingSettings {
+        v_c: a.vc,
+        ..SmoothingSettings::default()
+    };
     let t0 = Instant::now();
     let (s, clearance) = match &a.map {
-        None => (smooth_free(&path, &settings).map_err(|e| CliError::Input(e.to_string()))?, None),
+        None => (
+            smooth_free(&path, &settings).map_err(|e| CliError::Input(e.to_string()))?,
+            None,
+        ),
         Some(m) => {
-            let grid = load_map(m)?.inflate(a.radius).map_err(|e| CliError::Input(format!("--radius: {e}")))?;
-            let s = smooth_on_map(&path, &grid, &settings).map_err(|e| CliError::Input(e.to_string()))?;
+            let grid = load_map(m)?
+                .inflate(a.radius)
+                .map_err(|e| CliError::Input(format!("--radius: {e}")))?;
+            let s = smooth_on_map(&path, &grid, &settings)
+                .map_err(|e| CliError::Input(e.to_string()))?;
             let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
             let c = grid.check_polyline(&xy).min_clearance_m;
             (s, Some(c))
         }
     };
     let smoothing_time_ms = t0.elapsed().as_secs_f64() * 1e3;
-    let traj = velocity::plan(&s.states, &KinematicLimits::default(), &VelocitySettings::default()).map_err(|e| CliError::Input(format!("velocity planning: {e}")))?;
-    let f = std::fs::File::create(&a.out).map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
-    traj.write_csv(std::io::BufWriter::new(f)).map_err(|e| CliError::Internal(e.to_string()))?;
+    let traj = velocity::plan(
+        &s.states,
+        &KinematicLimits::default(),
+        &VelocitySettings::default(),
+    )
+    .map_err(|e| CliError::Input(format!("velocity planning: {e}")))?;
+    let f = std::fs::File::create(&a.out)
+        .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+    traj.write_csv(std::io::BufWriter::new(f))
+        .map_err(|e| CliError::Internal(e.to_string()))?;
     let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
     let out = json!({
         "status": s.status.as_str(),
@@ -97,6 +138,9 @@ pub fn run(a: Args) -> Result<(), CliError> {
         "min_clearance_m": clearance,
         "waypoints": s.states.len(),
     });
-    println!("{}", serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?);
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&out).map_err(|e| CliError::Internal(e.to_string()))?
+    );
     Ok(())
 }

@@ -4,7 +4,9 @@
 
 use agv_runtime::solver::{InputSet, Weights};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -43,7 +45,13 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 
 /// A random problem. `badly_scaled` spreads the weights over several decades; `rows` adds two
 /// random input rows per stage; `mx` state rows per stage are placed so that they bind.
-pub fn random_problem<const NX: usize>(seed: u64, h: usize, badly_scaled: bool, anchored: bool, mx: usize) -> LtvProblem<NX> {
+pub fn random_problem<const NX: usize>(
+    seed: u64,
+    h: usize,
+    badly_scaled: bool,
+    anchored: bool,
+    mx: usize,
+) -> LtvProblem<NX> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut a = vec![0.0; h * NX * NX];
     let mut b = vec![0.0; h * NX * 2];
@@ -78,7 +86,10 @@ pub fn random_problem<const NX: usize>(seed: u64, h: usize, badly_scaled: bool, 
     w.rate_from_previous = anchored;
     let lb = [-rng.random_range(0.1..1.0), -rng.random_range(0.1..1.0)];
     let ub = [rng.random_range(0.1..1.0), rng.random_range(0.1..1.0)];
-    let g = [[normal(&mut rng), normal(&mut rng)], [normal(&mut rng), normal(&mut rng)]];
+    let g = [
+        [normal(&mut rng), normal(&mut rng)],
+        [normal(&mut rng), normal(&mut rng)],
+    ];
     let hh = [rng.random_range(0.05..0.8), rng.random_range(0.05..0.8)];
     let inputs = InputSet::uniform(h, lb, ub, &g, &hh);
     let x0 = std::array::from_fn(|_| normal(&mut rng));
@@ -92,7 +103,10 @@ pub fn random_problem<const NX: usize>(seed: u64, h: usize, badly_scaled: bool, 
     for i in 0..h {
         let mut xn = [0.0; NX];
         for r in 0..NX {
-            xn[r] = (0..NX).map(|k| a[(i * NX + r) * NX + k] * xb[k]).sum::<f64>() + c[i * NX + r];
+            xn[r] = (0..NX)
+                .map(|k| a[(i * NX + r) * NX + k] * xb[k])
+                .sum::<f64>()
+                + c[i * NX + r];
         }
         xb = xn;
         for k in 0..mx {
@@ -102,7 +116,21 @@ pub fn random_problem<const NX: usize>(seed: u64, h: usize, badly_scaled: bool, 
             fb[i * mx + k] = fx + rng.random_range(0.05..0.5);
         }
     }
-    LtvProblem { h, a, b, c, x0, refs, u_ref, u_prev, weights: w, inputs, f, fb, mx }
+    LtvProblem {
+        h,
+        a,
+        b,
+        c,
+        x0,
+        refs,
+        u_ref,
+        u_prev,
+        weights: w,
+        inputs,
+        f,
+        fb,
+        mx,
+    }
 }
 
 impl<const NX: usize> LtvProblem<NX> {
@@ -114,8 +142,12 @@ impl<const NX: usize> LtvProblem<NX> {
         for i in 0..h {
             let mut xn = [0.0; NX];
             for r in 0..NX {
-                xn[r] = (0..NX).map(|k| self.a[(i * NX + r) * NX + k] * x[k]).sum::<f64>()
-                    + (0..2).map(|k| self.b[(i * NX + r) * 2 + k] * u[2 * i + k]).sum::<f64>()
+                xn[r] = (0..NX)
+                    .map(|k| self.a[(i * NX + r) * NX + k] * x[k])
+                    .sum::<f64>()
+                    + (0..2)
+                        .map(|k| self.b[(i * NX + r) * 2 + k] * u[2 * i + k])
+                        .sum::<f64>()
                     + self.c[i * NX + r];
             }
             x = xn;
@@ -126,10 +158,16 @@ impl<const NX: usize> LtvProblem<NX> {
                     j += e[r] * m[r][k] * e[k];
                 }
             }
-            let d = [u[2 * i] - self.u_ref[2 * i], u[2 * i + 1] - self.u_ref[2 * i + 1]];
+            let d = [
+                u[2 * i] - self.u_ref[2 * i],
+                u[2 * i + 1] - self.u_ref[2 * i + 1],
+            ];
             j += quad2(&w.r, &d);
             if i + 1 < h {
-                j += quad2(&w.s, &[u[2 * i + 2] - u[2 * i], u[2 * i + 3] - u[2 * i + 1]]);
+                j += quad2(
+                    &w.s,
+                    &[u[2 * i + 2] - u[2 * i], u[2 * i + 3] - u[2 * i + 1]],
+                );
             }
         }
         if w.rate_from_previous {
@@ -273,7 +311,10 @@ impl<const NX: usize> LtvProblem<NX> {
             }
         }
         let am = CscMatrix::new_from_triplets(row, nv, ai, aj, av);
-        let cones = [SupportedConeT::ZeroConeT(neq), SupportedConeT::NonnegativeConeT(row - neq)];
+        let cones = [
+            SupportedConeT::ZeroConeT(neq),
+            SupportedConeT::NonnegativeConeT(row - neq),
+        ];
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .tol_gap_abs(1e-9)
@@ -282,7 +323,8 @@ impl<const NX: usize> LtvProblem<NX> {
             .max_iter(200)
             .build()
             .unwrap();
-        let mut solver = DefaultSolver::new(&p, &q, &am, &bb, &cones, settings).expect("clarabel setup");
+        let mut solver =
+            DefaultSolver::new(&p, &q, &am, &bb, &cones, settings).expect("clarabel setup");
         solver.solve();
         let s = &solver.solution;
         (s.status, s.obj_val + c0, s.x[..nu].to_vec())
@@ -302,8 +344,12 @@ fn quad2(m: &[[f64; 2]; 2], d: &[f64; 2]) -> f64 {
 /// Condition number of a column-major SPD matrix (faer eigenvalues).
 pub fn condition_number(p: &[f64], n: usize) -> f64 {
     let m = faer::Mat::<f64>::from_fn(n, n, |i, j| p[j * n + i]);
-    let ev = m.self_adjoint_eigenvalues(faer::Side::Lower).expect("eigenvalues");
-    let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &e| (lo.min(e), hi.max(e)));
+    let ev = m
+        .self_adjoint_eigenvalues(faer::Side::Lower)
+        .expect("eigenvalues");
+    let (lo, hi) = ev.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &e| {
+        (lo.min(e), hi.max(e))
+    });
     if lo <= 0.0 {
         f64::INFINITY
     } else {

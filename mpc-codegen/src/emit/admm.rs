@@ -5,7 +5,13 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 pub fn constructor(spec: &Spec) -> TokenStream {
-    let Spec { nu, horizon, input_rows, state_rows, .. } = spec;
+    let Spec {
+        nu,
+        horizon,
+        input_rows,
+        state_rows,
+        ..
+    } = spec;
     let rt = quote! { ::agv_runtime::__private };
     quote! {
         /// A solver with the given weights, input set (`HORIZON` stages, `INPUT_ROWS` rows each)
@@ -34,7 +40,12 @@ pub fn constructor(spec: &Spec) -> TokenStream {
 }
 
 pub fn state_row_api(spec: &Spec) -> TokenStream {
-    let Spec { nx, horizon, state_rows, .. } = spec;
+    let Spec {
+        nx,
+        horizon,
+        state_rows,
+        ..
+    } = spec;
     if *state_rows == 0 {
         return TokenStream::new();
     }

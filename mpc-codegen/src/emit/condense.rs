@@ -6,7 +6,9 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 pub fn model_api(spec: &Spec) -> TokenStream {
-    let Spec { nx, nu, horizon, .. } = spec;
+    let Spec {
+        nx, nu, horizon, ..
+    } = spec;
     let rt = quote! { ::agv_runtime::__private };
     quote! {
         /// Loads `A_i` (`NX x NX`), `B_i` (`NX x NU`) and `c_i` for every stage and condenses

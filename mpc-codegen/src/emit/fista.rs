@@ -5,7 +5,12 @@ use proc_macro2::TokenStream;
 use quote::quote;
 
 pub fn constructor(spec: &Spec) -> TokenStream {
-    let Spec { nu, horizon, input_rows, .. } = spec;
+    let Spec {
+        nu,
+        horizon,
+        input_rows,
+        ..
+    } = spec;
     let rt = quote! { ::agv_runtime::__private };
     quote! {
         /// A solver with the given weights, input set (`HORIZON` stages, `INPUT_ROWS` rows each)

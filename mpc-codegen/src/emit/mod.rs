@@ -14,14 +14,27 @@ fn matrix(m: &[Vec<f64>]) -> TokenStream {
 }
 
 pub fn emit(spec: &Spec) -> TokenStream {
-    let Spec { item, nx, nu, horizon, input_rows, state_rows, .. } = spec;
+    let Spec {
+        item,
+        nx,
+        nu,
+        horizon,
+        input_rows,
+        state_rows,
+        ..
+    } = spec;
     let (vis, name, attrs) = (&item.vis, &item.ident, &item.attrs);
     let nz = nu * horizon;
     let inner_ty = match spec.solver {
         Solver::Fista => quote! { ::agv_runtime::__private::FistaQp<#nx, #nu> },
         Solver::Admm => quote! { ::agv_runtime::__private::AdmmQp<#nx, #nu> },
     };
-    let (q, qf, r, s) = (matrix(&spec.q), matrix(&spec.qf), matrix(&spec.r), matrix(&spec.s));
+    let (q, qf, r, s) = (
+        matrix(&spec.q),
+        matrix(&spec.qf),
+        matrix(&spec.r),
+        matrix(&spec.s),
+    );
     let rate = spec.rate_from_previous;
     let ctor = match spec.solver {
         Solver::Fista => fista::constructor(spec),

@@ -14,7 +14,9 @@ use super::project::StagePolygon;
 use super::settings::AdmmSettings;
 use super::status::{SolveInfo, SolveStatus, WarmStart};
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch, LltRegularization};
+use faer::linalg::cholesky::llt::factor::{
+    cholesky_in_place, cholesky_in_place_scratch, LltRegularization,
+};
 use faer::linalg::cholesky::llt::solve::solve_in_place_with_conj;
 use faer::{Conj, MatMut, MatRef, Par};
 use std::time::Instant;
@@ -79,7 +81,13 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
     ///
     /// # Allocation
     /// Allocates all storage.
-    pub fn new(horizon: usize, weights: Weights<NX, NU>, inputs: &InputSet<NU>, state_rows: usize, settings: AdmmSettings) -> Result<Self, SetupError> {
+    pub fn new(
+        horizon: usize,
+        weights: Weights<NX, NU>,
+        inputs: &InputSet<NU>,
+        state_rows: usize,
+        settings: AdmmSettings,
+    ) -> Result<Self, SetupError> {
         settings.validate()?;
         let cond = Condenser::new(horizon, weights)?;
         let sets = build_sets(horizon, inputs)?;
@@ -161,8 +169,14 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         check_len("state rows F", f, m * NX)?;
         check_len("state bounds f", bounds, m)?;
         check_finite("state rows F", f)?;
-        if let Some(i) = bounds.iter().position(|b| b.is_nan() || *b == f64::NEG_INFINITY) {
-            return Err(SetupError::NonFinite { what: "state bounds f", index: i });
+        if let Some(i) = bounds
+            .iter()
+            .position(|b| b.is_nan() || *b == f64::NEG_INFINITY)
+        {
+            return Err(SetupError::NonFinite {
+                what: "state bounds f",
+                index: i,
+            });
         }
         for (r, row) in self.st_f.iter_mut().enumerate() {
             row.copy_from_slice(&f[r * NX..(r + 1) * NX]);
@@ -178,8 +192,14 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
     /// [`SetupError`] for a wrong size or NaN.
     pub fn set_state_bounds(&mut self, bounds: &[f64]) -> Result<(), SetupError> {
         check_len("state bounds f", bounds, self.horizon * self.mx)?;
-        if let Some(i) = bounds.iter().position(|b| b.is_nan() || *b == f64::NEG_INFINITY) {
-            return Err(SetupError::NonFinite { what: "state bounds f", index: i });
+        if let Some(i) = bounds
+            .iter()
+            .position(|b| b.is_nan() || *b == f64::NEG_INFINITY)
+        {
+            return Err(SetupError::NonFinite {
+                what: "state bounds f",
+                index: i,
+            });
         }
         self.st_b.copy_from_slice(bounds);
         Ok(())
@@ -205,7 +225,13 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
     /// # Errors
     /// [`SetupError`] for wrong sizes, non-finite data, or a Hessian that is not positive
     /// definite enough to set up.
-    pub fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+    pub fn update_model_with_hessian(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        extra: &[f64],
+    ) -> Result<(), SetupError> {
         self.ready = false;
         self.cond.update_model_with_hessian(a, b, c, extra)?;
         self.raw_mode = false;
@@ -236,11 +262,17 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         let n = self.q.len();
         let h = self.horizon;
         {
-            let p = if self.raw_mode { &self.raw_p } else { self.cond.hessian() };
+            let p = if self.raw_mode {
+                &self.raw_p
+            } else {
+                self.cond.hessian()
+            };
             for j in 0..n {
                 let pjj = p[j * n + j];
                 if pjj.is_nan() || pjj <= 0.0 {
-                    return Err(SetupError::NotPositiveDefinite { detail: format!("diagonal entry {j} is {pjj}") });
+                    return Err(SetupError::NotPositiveDefinite {
+                        detail: format!("diagonal entry {j} is {pjj}"),
+                    });
                 }
                 self.d[j] = 1.0 / pjj.sqrt();
             }
@@ -287,7 +319,11 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         }
         debug_assert!(row <= self.row_scale.len());
         for r in 0..self.row_scale.len() {
-            let nr = self.ag[r * n..(r + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let nr = self.ag[r * n..(r + 1) * n]
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt();
             let s = if nr > 1e-12 { 1.0 / nr } else { 1.0 };
             self.row_scale[r] = s;
             for v in &mut self.ag[r * n..(r + 1) * n] {
@@ -328,8 +364,16 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         }
         let mat = MatMut::from_column_major_slice_mut(&mut self.kfac, n, n);
         let stack = MemStack::new(&mut self.mem);
-        cholesky_in_place(mat, LltRegularization::default(), Par::Seq, stack, Default::default())
-            .map_err(|e| SetupError::NotPositiveDefinite { detail: format!("Cholesky of the ADMM matrix failed: {e:?}") })?;
+        cholesky_in_place(
+            mat,
+            LltRegularization::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map_err(|e| SetupError::NotPositiveDefinite {
+            detail: format!("Cholesky of the ADMM matrix failed: {e:?}"),
+        })?;
         Ok(())
     }
 
@@ -340,12 +384,25 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
     ///
     /// # Panics
     /// When a slice has the wrong length.
-    pub fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, warm: WarmStart) -> SolveInfo {
+    pub fn solve(
+        &mut self,
+        x0: &[f64],
+        refs: &[f64],
+        u_ref: &[f64],
+        u_prev: Option<&[f64]>,
+        warm: WarmStart,
+    ) -> SolveInfo {
         if !self.ready || self.raw_mode {
             return SolveInfo::not_set_up();
         }
         let t0 = self.settings.measure_time.then(Instant::now);
-        if x0.iter().chain(refs).chain(u_ref).chain(u_prev.unwrap_or(&[])).any(|x| !x.is_finite()) {
+        if x0
+            .iter()
+            .chain(refs)
+            .chain(u_ref)
+            .chain(u_prev.unwrap_or(&[]))
+            .any(|x| !x.is_finite())
+        {
             let mut info = SolveInfo::not_set_up();
             info.status = SolveStatus::NumericalError;
             return info;
@@ -413,7 +470,12 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         }
     }
 
-    fn iterate(&mut self, warm: WarmStart, u_ref: Option<&[f64]>, t0: Option<Instant>) -> SolveInfo {
+    fn iterate(
+        &mut self,
+        warm: WarmStart,
+        u_ref: Option<&[f64]>,
+        t0: Option<Instant>,
+    ) -> SolveInfo {
         let n = self.q.len();
         let m = n + self.row_scale.len();
         for j in 0..n {
@@ -492,7 +554,9 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
                 self.y[i] += self.rho * (self.zt[i] - self.z[i]);
             }
             let check = k % 5 == 4 || k + 1 == self.settings.max_iter;
-            let adapt = self.settings.adaptive_rho_interval > 0 && k % self.settings.adaptive_rho_interval == self.settings.adaptive_rho_interval - 1;
+            let adapt = self.settings.adaptive_rho_interval > 0
+                && k % self.settings.adaptive_rho_interval
+                    == self.settings.adaptive_rho_interval - 1;
             if check || adapt {
                 // Residuals in scaled space.
                 Self::apply_a(&self.ag, n, &self.x, &mut self.tmp_m);
@@ -565,7 +629,11 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
             self.y_sol.copy_from_slice(&self.y);
             self.has_solution = true;
         }
-        let p = if self.raw_mode { &self.raw_p } else { self.cond.hessian() };
+        let p = if self.raw_mode {
+            &self.raw_p
+        } else {
+            self.cond.hessian()
+        };
         symv(p, &self.sol, &mut self.tmp);
         let mut obj = self.c0;
         for j in 0..n {

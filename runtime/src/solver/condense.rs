@@ -51,7 +51,11 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
     /// Allocates all storage (about `(NU H)^2 + NX NU H^2` floats).
     pub fn new(horizon: usize, weights: Weights<NX, NU>) -> Result<Self, SetupError> {
         if horizon == 0 || NX == 0 || NU == 0 {
-            return Err(SetupError::BadSetting { name: "horizon", value: horizon as f64, reason: "horizon, NX and NU must be >= 1" });
+            return Err(SetupError::BadSetting {
+                name: "horizon",
+                value: horizon as f64,
+                reason: "horizon, NX and NU must be >= 1",
+            });
         }
         weights.validate()?;
         let n = NU * horizon;
@@ -110,8 +114,15 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
         check_len("s_scale", s, h.saturating_sub(1))?;
         for (what, v) in [("q_scale", q), ("r_scale", r), ("s_scale", s)] {
             check_finite(what, v)?;
-            if let Some(i) = v.iter().position(|&x| x < 0.0 || (what == "r_scale" && x <= 0.0)) {
-                return Err(SetupError::BadSetting { name: what, value: v[i], reason: "must be >= 0 (r_scale > 0)" });
+            if let Some(i) = v
+                .iter()
+                .position(|&x| x < 0.0 || (what == "r_scale" && x <= 0.0))
+            {
+                return Err(SetupError::BadSetting {
+                    name: what,
+                    value: v[i],
+                    reason: "must be >= 0 (r_scale > 0)",
+                });
             }
         }
         self.q_scale.copy_from_slice(q);
@@ -122,7 +133,11 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
 
     /// The per-stage multipliers `(q, r, s)`.
     pub fn stage_scales(&self) -> (&[f64], &[f64], &[f64]) {
-        (&self.q_scale, &self.r_scale, &self.s_scale[..self.horizon - 1])
+        (
+            &self.q_scale,
+            &self.r_scale,
+            &self.s_scale[..self.horizon - 1],
+        )
     }
 
     /// Loads the model and condenses the Hessian. `a`: H blocks `NX x NX` row-major, stage after
@@ -165,7 +180,13 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
     ///
     /// # Allocation
     /// None.
-    pub fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+    pub fn update_model_with_hessian(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        extra: &[f64],
+    ) -> Result<(), SetupError> {
         let n = self.n();
         check_len("extra Hessian", extra, n * n)?;
         check_finite("extra Hessian", extra)?;
@@ -183,7 +204,11 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
 
     fn q_at(&self, i: usize) -> ([[f64; NX]; NX], f64) {
         // Weight of x_i, i = 1..H.
-        let m = if i == self.horizon { self.weights.qf } else { self.weights.q };
+        let m = if i == self.horizon {
+            self.weights.qf
+        } else {
+            self.weights.q
+        };
         (m, self.q_scale[i - 1])
     }
 
@@ -266,9 +291,18 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
     ///
     /// # Panics
     /// When a slice has the wrong length.
-    pub fn gradient(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, q: &mut [f64]) -> f64 {
+    pub fn gradient(
+        &mut self,
+        x0: &[f64],
+        refs: &[f64],
+        u_ref: &[f64],
+        u_prev: Option<&[f64]>,
+        q: &mut [f64],
+    ) -> f64 {
         let h = self.horizon;
-        assert!(x0.len() == NX && refs.len() == NX * h && u_ref.len() == NU * h && q.len() == NU * h);
+        assert!(
+            x0.len() == NX && refs.len() == NX * h && u_ref.len() == NU * h && q.len() == NU * h
+        );
         self.xbar[0].copy_from_slice(x0);
         for i in 0..h {
             let ax = mat_vec(&self.a[i], &self.xbar[i]);
@@ -419,12 +453,17 @@ pub fn dense_reference<const NX: usize, const NU: usize>(
             }
         }
     }
-    let pm: Mat<f64> = (gamma.transpose() * &qbar * &gamma + &rbar + d.transpose() * &sbar * &d) * faer::Scale(2.0);
+    let pm: Mat<f64> = (gamma.transpose() * &qbar * &gamma + &rbar + d.transpose() * &sbar * &d)
+        * faer::Scale(2.0);
     let e = Mat::<f64>::from_fn(nxh, 1, |i, _| free[i] - refs[i]);
     let urm = Mat::<f64>::from_fn(n, 1, |i, _| u_ref[i]);
     let drm = Mat::<f64>::from_fn(rows, 1, |i, _| dref[i]);
-    let qm: Mat<f64> = (gamma.transpose() * &qbar * &e - &rbar * &urm - d.transpose() * &sbar * &drm) * faer::Scale(2.0);
-    let c0m: Mat<f64> = e.transpose() * &qbar * &e + urm.transpose() * &rbar * &urm + drm.transpose() * &sbar * &drm;
+    let qm: Mat<f64> =
+        (gamma.transpose() * &qbar * &e - &rbar * &urm - d.transpose() * &sbar * &drm)
+            * faer::Scale(2.0);
+    let c0m: Mat<f64> = e.transpose() * &qbar * &e
+        + urm.transpose() * &rbar * &urm
+        + drm.transpose() * &sbar * &drm;
     let mut p = vec![0.0; n * n];
     for j in 0..n {
         for i in 0..n {
@@ -436,7 +475,10 @@ pub fn dense_reference<const NX: usize, const NU: usize>(
 }
 
 #[inline(always)]
-fn mat_mul<const R: usize, const K: usize, const C: usize>(x: &[[f64; K]; R], y: &[[f64; C]; K]) -> [[f64; C]; R] {
+fn mat_mul<const R: usize, const K: usize, const C: usize>(
+    x: &[[f64; K]; R],
+    y: &[[f64; C]; K],
+) -> [[f64; C]; R] {
     let mut o = [[0.0; C]; R];
     for r in 0..R {
         for k in 0..K {
@@ -451,7 +493,10 @@ fn mat_mul<const R: usize, const K: usize, const C: usize>(x: &[[f64; K]; R], y:
 
 /// `x' y` for `x: K x R`, `y: K x C`.
 #[inline(always)]
-fn mat_tmul<const R: usize, const K: usize, const C: usize>(x: &[[f64; R]; K], y: &[[f64; C]; K]) -> [[f64; C]; R] {
+fn mat_tmul<const R: usize, const K: usize, const C: usize>(
+    x: &[[f64; R]; K],
+    y: &[[f64; C]; K],
+) -> [[f64; C]; R] {
     let mut o = [[0.0; C]; R];
     for k in 0..K {
         for r in 0..R {
@@ -519,7 +564,14 @@ fn add<const R: usize, const C: usize>(x: &[[f64; C]; R], y: &[[f64; C]; R]) -> 
     o
 }
 
-fn add_block<const NU: usize>(p: &mut [f64], n: usize, bi: usize, bj: usize, m: &[[f64; NU]; NU], f: f64) {
+fn add_block<const NU: usize>(
+    p: &mut [f64],
+    n: usize,
+    bi: usize,
+    bj: usize,
+    m: &[[f64; NU]; NU],
+    f: f64,
+) {
     for r in 0..NU {
         for c in 0..NU {
             p[(bj * NU + c) * n + bi * NU + r] += f * m[r][c];
@@ -554,9 +606,19 @@ mod tests {
             cd.update_model(&a, &b, &c).unwrap();
             let mut q = vec![0.0; 2 * h];
             let c0 = cd.gradient(&x0, &refs, &ur, Some(&up), &mut q);
-            let (pd, qd, c0d) = dense_reference::<3, 2>(h, &w, &a, &b, &c, &x0, &refs, &ur, Some(&up));
-            let err_p = cd.hessian().iter().zip(&pd).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-            let err_q = q.iter().zip(&qd).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+            let (pd, qd, c0d) =
+                dense_reference::<3, 2>(h, &w, &a, &b, &c, &x0, &refs, &ur, Some(&up));
+            let err_p = cd
+                .hessian()
+                .iter()
+                .zip(&pd)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
+            let err_q = q
+                .iter()
+                .zip(&qd)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max);
             assert!(err_p < 1e-10, "P differs by {err_p}");
             assert!(err_q < 1e-10, "q differs by {err_q}");
             assert!((c0 - c0d).abs() < 1e-10, "c0 {c0} vs {c0d}");

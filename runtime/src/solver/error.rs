@@ -64,7 +64,11 @@ pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), SetupErr
 
 pub(crate) fn check_len(what: &'static str, v: &[f64], expected: usize) -> Result<(), SetupError> {
     if v.len() != expected {
-        return Err(SetupError::WrongSize { what, expected, found: v.len() });
+        return Err(SetupError::WrongSize {
+            what,
+            expected,
+            found: v.len(),
+        });
     }
     Ok(())
 }

@@ -53,7 +53,12 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     ///
     /// # Allocation
     /// Allocates all storage.
-    pub fn new(horizon: usize, weights: Weights<NX, NU>, inputs: &InputSet<NU>, settings: FistaSettings) -> Result<Self, SetupError> {
+    pub fn new(
+        horizon: usize,
+        weights: Weights<NX, NU>,
+        inputs: &InputSet<NU>,
+        settings: FistaSettings,
+    ) -> Result<Self, SetupError> {
         settings.validate()?;
         let cond = Condenser::new(horizon, weights)?;
         let sets = build_sets(horizon, inputs)?;
@@ -148,7 +153,13 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     /// # Errors
     /// [`SetupError`] for wrong sizes, non-finite data, or a Hessian that is not positive
     /// definite enough to set up.
-    pub fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+    pub fn update_model_with_hessian(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        extra: &[f64],
+    ) -> Result<(), SetupError> {
         self.ready = false;
         self.cond.update_model_with_hessian(a, b, c, extra)?;
         self.raw_mode = false;
@@ -190,13 +201,27 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     fn prepare(&mut self) -> Result<(), SetupError> {
         let n = self.q.len();
         for j in 0..n {
-            let pjj = if self.raw_mode { self.raw_p[j * n + j] } else { self.cond.hessian()[j * n + j] };
+            let pjj = if self.raw_mode {
+                self.raw_p[j * n + j]
+            } else {
+                self.cond.hessian()[j * n + j]
+            };
             if pjj.is_nan() || pjj <= 0.0 {
-                return Err(SetupError::NotPositiveDefinite { detail: format!("diagonal entry {j} is {pjj}") });
+                return Err(SetupError::NotPositiveDefinite {
+                    detail: format!("diagonal entry {j} is {pjj}"),
+                });
             }
-            self.d[j] = if self.settings.scaling { 1.0 / pjj.sqrt() } else { 1.0 };
+            self.d[j] = if self.settings.scaling {
+                1.0 / pjj.sqrt()
+            } else {
+                1.0
+            };
         }
-        let p = if self.raw_mode { &self.raw_p } else { self.cond.hessian() };
+        let p = if self.raw_mode {
+            &self.raw_p
+        } else {
+            self.cond.hessian()
+        };
         for j in 0..n {
             for i in 0..n {
                 self.ps[j * n + i] = self.d[i] * p[j * n + i] * self.d[j];
@@ -223,11 +248,18 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
                 *v /= nv;
             }
             symv(&self.ps, &self.power_v, &mut self.g);
-            lam = self.power_v.iter().zip(&self.g).map(|(a, b)| a * b).sum::<f64>();
+            lam = self
+                .power_v
+                .iter()
+                .zip(&self.g)
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
             std::mem::swap(&mut self.power_v, &mut self.g);
         }
         if !(lam.is_finite() && lam > 0.0) {
-            return Err(SetupError::NotPositiveDefinite { detail: format!("power iteration gave {lam}") });
+            return Err(SetupError::NotPositiveDefinite {
+                detail: format!("power iteration gave {lam}"),
+            });
         }
         self.lip = (lam * self.settings.step_safety).min(gersh);
         self.ready = true;
@@ -247,12 +279,25 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     ///
     /// # Panics
     /// When a slice has the wrong length.
-    pub fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, warm: WarmStart) -> SolveInfo {
+    pub fn solve(
+        &mut self,
+        x0: &[f64],
+        refs: &[f64],
+        u_ref: &[f64],
+        u_prev: Option<&[f64]>,
+        warm: WarmStart,
+    ) -> SolveInfo {
         if !self.ready || self.raw_mode {
             return SolveInfo::not_set_up();
         }
         let t0 = self.settings.measure_time.then(Instant::now);
-        if x0.iter().chain(refs).chain(u_ref).chain(u_prev.unwrap_or(&[])).any(|x| !x.is_finite()) {
+        if x0
+            .iter()
+            .chain(refs)
+            .chain(u_ref)
+            .chain(u_prev.unwrap_or(&[]))
+            .any(|x| !x.is_finite())
+        {
             let mut info = SolveInfo::not_set_up();
             info.status = SolveStatus::NumericalError;
             return info;
@@ -273,7 +318,12 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
         self.iterate(warm, None, t0)
     }
 
-    fn iterate(&mut self, warm: WarmStart, u_ref: Option<&[f64]>, t0: Option<Instant>) -> SolveInfo {
+    fn iterate(
+        &mut self,
+        warm: WarmStart,
+        u_ref: Option<&[f64]>,
+        t0: Option<Instant>,
+    ) -> SolveInfo {
         let n = self.q.len();
         for j in 0..n {
             self.qs[j] = self.d[j] * self.q[j];
@@ -379,7 +429,11 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     }
 
     fn objective_of_solution(&mut self) -> f64 {
-        let p = if self.raw_mode { &self.raw_p } else { self.cond.hessian() };
+        let p = if self.raw_mode {
+            &self.raw_p
+        } else {
+            self.cond.hessian()
+        };
         symv(p, &self.sol, &mut self.g);
         let mut s = self.c0;
         for j in 0..self.sol.len() {
@@ -413,7 +467,11 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     /// # Allocation
     /// None.
     pub fn kkt_residual(&mut self) -> f64 {
-        let p = if self.raw_mode { &self.raw_p } else { self.cond.hessian() };
+        let p = if self.raw_mode {
+            &self.raw_p
+        } else {
+            self.cond.hessian()
+        };
         symv(p, &self.sol, &mut self.g);
         for j in 0..self.sol.len() {
             self.w[j] = self.sol[j] - (self.g[j] + self.q[j]);
@@ -428,7 +486,11 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
 
     /// Largest violation of the input set by the solution.
     pub fn max_violation(&self) -> f64 {
-        self.sets.iter().enumerate().map(|(k, s)| s.violation(&self.sol[k * NU..(k + 1) * NU])).fold(0.0, f64::max)
+        self.sets
+            .iter()
+            .enumerate()
+            .map(|(k, s)| s.violation(&self.sol[k * NU..(k + 1) * NU]))
+            .fold(0.0, f64::max)
     }
 
     /// Drops the stored solution, so that `Previous` and `Shifted` start cold.
@@ -450,16 +512,35 @@ fn project_all<const NU: usize>(sets: &[StagePolygon<NU>], y: &mut [f64]) {
     }
 }
 
-pub(crate) fn build_sets<const NU: usize>(horizon: usize, inputs: &InputSet<NU>) -> Result<Vec<StagePolygon<NU>>, SetupError> {
+pub(crate) fn build_sets<const NU: usize>(
+    horizon: usize,
+    inputs: &InputSet<NU>,
+) -> Result<Vec<StagePolygon<NU>>, SetupError> {
     if inputs.lb.len() != horizon || inputs.ub.len() != horizon {
-        return Err(SetupError::WrongSize { what: "input bounds (stages)", expected: horizon, found: inputs.lb.len().min(inputs.ub.len()) });
+        return Err(SetupError::WrongSize {
+            what: "input bounds (stages)",
+            expected: horizon,
+            found: inputs.lb.len().min(inputs.ub.len()),
+        });
     }
     let m = inputs.rows_per_stage;
     if inputs.g.len() != m * horizon || inputs.h.len() != m * horizon {
-        return Err(SetupError::WrongSize { what: "input rows", expected: m * horizon, found: inputs.g.len() });
+        return Err(SetupError::WrongSize {
+            what: "input rows",
+            expected: m * horizon,
+            found: inputs.g.len(),
+        });
     }
     (0..horizon)
-        .map(|i| StagePolygon::new(i, inputs.lb[i], inputs.ub[i], &inputs.g[i * m..(i + 1) * m], &inputs.h[i * m..(i + 1) * m]))
+        .map(|i| {
+            StagePolygon::new(
+                i,
+                inputs.lb[i],
+                inputs.ub[i],
+                &inputs.g[i * m..(i + 1) * m],
+                &inputs.h[i * m..(i + 1) * m],
+            )
+        })
         .collect()
 }
 
@@ -469,7 +550,11 @@ pub(crate) fn check_symmetric(p: &[f64], n: usize) -> Result<(), SetupError> {
         for i in 0..j {
             if (p[j * n + i] - p[i * n + j]).abs() > 1e-9 * scale {
                 return Err(SetupError::NotPositiveDefinite {
-                    detail: format!("P is not symmetric: P[{i}][{j}] = {} but P[{j}][{i}] = {}", p[j * n + i], p[i * n + j]),
+                    detail: format!(
+                        "P is not symmetric: P[{i}][{j}] = {} but P[{j}][{i}] = {}",
+                        p[j * n + i],
+                        p[i * n + j]
+                    ),
                 });
             }
         }

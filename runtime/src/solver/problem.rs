@@ -62,13 +62,20 @@ fn check_square<const N: usize>(
     definite: bool,
 ) -> Result<(), SetupError> {
     check_finite(what, m.as_flattened())?;
-    let scale = m.as_flattened().iter().fold(0.0_f64, |a, &x| a.max(x.abs())).max(1e-300);
+    let scale = m
+        .as_flattened()
+        .iter()
+        .fold(0.0_f64, |a, &x| a.max(x.abs()))
+        .max(1e-300);
     for i in 0..N {
         for j in 0..i {
             if (m[i][j] - m[j][i]).abs() > 1e-12 * scale {
                 return Err(SetupError::BadWeight {
                     what,
-                    detail: format!("not symmetric: [{i}][{j}] = {} but [{j}][{i}] = {}", m[i][j], m[j][i]),
+                    detail: format!(
+                        "not symmetric: [{i}][{j}] = {} but [{j}][{i}] = {}",
+                        m[i][j], m[j][i]
+                    ),
                 });
             }
         }
@@ -82,8 +89,15 @@ fn check_square<const N: usize>(
             d -= l[j][k] * l[j][k];
         }
         if d <= 0.0 || !d.is_finite() {
-            let kind = if definite { "positive definite" } else { "positive semidefinite" };
-            return Err(SetupError::BadWeight { what, detail: format!("not {kind} (pivot {j} = {d:e})") });
+            let kind = if definite {
+                "positive definite"
+            } else {
+                "positive semidefinite"
+            };
+            return Err(SetupError::BadWeight {
+                what,
+                detail: format!("not {kind} (pivot {j} = {d:e})"),
+            });
         }
         l[j][j] = d.sqrt();
         for i in j + 1..N {
@@ -115,14 +129,26 @@ pub struct InputSet<const NU: usize> {
 
 impl<const NU: usize> InputSet<NU> {
     /// The same box and rows at every one of `horizon` stages.
-    pub fn uniform(horizon: usize, lb: [f64; NU], ub: [f64; NU], g: &[[f64; NU]], h: &[f64]) -> Self {
+    pub fn uniform(
+        horizon: usize,
+        lb: [f64; NU],
+        ub: [f64; NU],
+        g: &[[f64; NU]],
+        h: &[f64],
+    ) -> Self {
         let mut gg = Vec::with_capacity(horizon * g.len());
         let mut hh = Vec::with_capacity(horizon * h.len());
         for _ in 0..horizon {
             gg.extend_from_slice(g);
             hh.extend_from_slice(h);
         }
-        Self { lb: vec![lb; horizon], ub: vec![ub; horizon], rows_per_stage: g.len(), g: gg, h: hh }
+        Self {
+            lb: vec![lb; horizon],
+            ub: vec![ub; horizon],
+            rows_per_stage: g.len(),
+            g: gg,
+            h: hh,
+        }
     }
 
     /// Number of stages.
@@ -136,6 +162,12 @@ impl InputSet<2> {
     /// `v +- k_vw w <= v_lim` (`equ:constraint_new`).
     pub fn from_limits(horizon: usize, limits: &KinematicLimits) -> Self {
         let (g, h) = limits.diamond_rows();
-        Self::uniform(horizon, [limits.v_min, -limits.w_max], [limits.v_max, limits.w_max], &g, &h)
+        Self::uniform(
+            horizon,
+            [limits.v_min, -limits.w_max],
+            [limits.v_max, limits.w_max],
+            &g,
+            &h,
+        )
     }
 }

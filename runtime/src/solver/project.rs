@@ -30,9 +30,20 @@ impl<const NU: usize> StagePolygon<NU> {
     /// # Errors
     /// [`SetupError::EmptyInputSet`] when the set is empty (saying which limits conflict), or
     /// rows are given with `NU != 2`.
-    pub fn new(stage: usize, lo: [f64; NU], hi: [f64; NU], g: &[[f64; NU]], h: &[f64]) -> Result<Self, SetupError> {
+    pub fn new(
+        stage: usize,
+        lo: [f64; NU],
+        hi: [f64; NU],
+        g: &[[f64; NU]],
+        h: &[f64],
+    ) -> Result<Self, SetupError> {
         for k in 0..NU {
-            if lo[k].is_nan() || hi[k].is_nan() || lo[k] > hi[k] || lo[k] == f64::INFINITY || hi[k] == f64::NEG_INFINITY {
+            if lo[k].is_nan()
+                || hi[k].is_nan()
+                || lo[k] > hi[k]
+                || lo[k] == f64::INFINITY
+                || hi[k] == f64::NEG_INFINITY
+            {
                 return Err(SetupError::EmptyInputSet {
                     stage,
                     detail: format!("lb[{k}] = {} > ub[{k}] = {}", lo[k], hi[k]),
@@ -48,14 +59,28 @@ impl<const NU: usize> StagePolygon<NU> {
         let rows: Vec<([f64; NU], f64)> = g.iter().copied().zip(h.iter().copied()).collect();
         for (k, (a, b)) in rows.iter().enumerate() {
             if a.iter().any(|x| !x.is_finite()) || b.is_nan() || *b == f64::NEG_INFINITY {
-                return Err(SetupError::EmptyInputSet { stage, detail: format!("row {k} is not finite") });
+                return Err(SetupError::EmptyInputSet {
+                    stage,
+                    detail: format!("row {k} is not finite"),
+                });
             }
             if a.iter().all(|&x| x == 0.0) && *b < 0.0 {
-                return Err(SetupError::EmptyInputSet { stage, detail: format!("row {k} reads 0 <= {b}") });
+                return Err(SetupError::EmptyInputSet {
+                    stage,
+                    detail: format!("row {k} reads 0 <= {b}"),
+                });
             }
         }
         let cap = 5 + rows.len();
-        let mut set = Self { lo, hi, rows, verts: Vec::with_capacity(cap), edges: Vec::with_capacity(cap), normals: Vec::with_capacity(cap), scratch: Vec::with_capacity(cap) };
+        let mut set = Self {
+            lo,
+            hi,
+            rows,
+            verts: Vec::with_capacity(cap),
+            edges: Vec::with_capacity(cap),
+            normals: Vec::with_capacity(cap),
+            scratch: Vec::with_capacity(cap),
+        };
         if NU == 2 && !set.rows.is_empty() && set.some_feasible_point().is_none() {
             let detail = set.conflict_description();
             return Err(SetupError::EmptyInputSet { stage, detail });
@@ -83,7 +108,8 @@ impl<const NU: usize> StagePolygon<NU> {
         let big = 1e12;
         let (x0, x1) = (self.lo[0].max(-big), self.hi[0].min(big));
         let (y0, y1) = (self.lo[1].max(-big), self.hi[1].min(big));
-        self.verts.extend_from_slice(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
+        self.verts
+            .extend_from_slice(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]]);
         for r in 0..self.rows.len() {
             let (a, b) = self.rows[r];
             if !b.is_finite() {
@@ -101,7 +127,8 @@ impl<const NU: usize> StagePolygon<NU> {
                 }
                 if (fp < 0.0 && fq > 0.0) || (fp > 0.0 && fq < 0.0) {
                     let t = fp / (fp - fq);
-                    self.scratch.push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
+                    self.scratch
+                        .push([p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]);
                 }
             }
             std::mem::swap(&mut self.verts, &mut self.scratch);
@@ -126,18 +153,26 @@ impl<const NU: usize> StagePolygon<NU> {
             self.hi[k] = src.hi[k] / d[k];
         }
         self.rows.clear();
-        self.rows.extend(src.rows.iter().map(|(a, b)| (core::array::from_fn(|k| a[k] * d[k]), *b)));
+        self.rows.extend(
+            src.rows
+                .iter()
+                .map(|(a, b)| (core::array::from_fn(|k| a[k] * d[k]), *b)),
+        );
         self.build_polygon();
     }
 
     /// Whether `u` lies in the set up to a relative tolerance `tol`.
     pub fn contains(&self, u: &[f64], tol: f64) -> bool {
         for k in 0..NU {
-            if u[k] < self.lo[k] - tol * (1.0 + self.lo[k].abs()) || u[k] > self.hi[k] + tol * (1.0 + self.hi[k].abs()) {
+            if u[k] < self.lo[k] - tol * (1.0 + self.lo[k].abs())
+                || u[k] > self.hi[k] + tol * (1.0 + self.hi[k].abs())
+            {
                 return false;
             }
         }
-        self.rows.iter().all(|(a, b)| dot(a, u) <= b + tol * (1.0 + b.abs()))
+        self.rows
+            .iter()
+            .all(|(a, b)| dot(a, u) <= b + tol * (1.0 + b.abs()))
     }
 
     /// Largest violation of any limit at `u` (0 inside).
@@ -168,7 +203,10 @@ impl<const NU: usize> StagePolygon<NU> {
         // edge whose line the point violates (a projection onto a vertex lies in the normal
         // cone of two edges, one of which the point then violates).
         let p = [u[0], u[1]];
-        let mut best = [p[0].clamp(self.lo[0], self.hi[0]), p[1].clamp(self.lo[1], self.hi[1])];
+        let mut best = [
+            p[0].clamp(self.lo[0], self.hi[0]),
+            p[1].clamp(self.lo[1], self.hi[1]),
+        ];
         let mut best_d = f64::INFINITY;
         for ((v, (e, inv)), (nrm, off)) in self.verts.iter().zip(&self.edges).zip(&self.normals) {
             if nrm[0] * p[0] + nrm[1] * p[1] <= *off && *inv > 0.0 {
@@ -215,14 +253,21 @@ impl<const NU: usize> StagePolygon<NU> {
         };
         let n = 4 + self.rows.len();
         for i in 0..n {
-            let Some((ai, bi)) = clipped.halfplane(i) else { continue };
+            let Some((ai, bi)) = clipped.halfplane(i) else {
+                continue;
+            };
             for j in i + 1..n {
-                let Some((aj, bj)) = clipped.halfplane(j) else { continue };
+                let Some((aj, bj)) = clipped.halfplane(j) else {
+                    continue;
+                };
                 let det = ai[0] * aj[1] - ai[1] * aj[0];
                 if det.abs() < 1e-14 {
                     continue;
                 }
-                let c = [(bi * aj[1] - bj * ai[1]) / det, (ai[0] * bj - aj[0] * bi) / det];
+                let c = [
+                    (bi * aj[1] - bj * ai[1]) / det,
+                    (ai[0] * bj - aj[0] * bi) / det,
+                ];
                 if clipped.contains(&c, 1e-9) {
                     return Some(c);
                 }
@@ -257,7 +302,14 @@ mod tests {
     use super::*;
 
     fn diamond() -> StagePolygon<2> {
-        StagePolygon::new(0, [0.0, -0.4], [0.4, 0.4], &[[1.0, 0.8], [1.0, -0.8]], &[0.6, 0.6]).unwrap()
+        StagePolygon::new(
+            0,
+            [0.0, -0.4],
+            [0.4, 0.4],
+            &[[1.0, 0.8], [1.0, -0.8]],
+            &[0.6, 0.6],
+        )
+        .unwrap()
     }
 
     /// Brute force: the closest of a fine grid of feasible points.
@@ -278,15 +330,29 @@ mod tests {
     #[test]
     fn projection_is_exact_against_brute_force() {
         let set = diamond();
-        let pts = [[1.0, 1.0], [0.5, 0.3], [-0.2, 0.9], [0.3, -0.35], [0.2, 0.1], [0.45, 0.0], [0.0, 2.0]];
+        let pts = [
+            [1.0, 1.0],
+            [0.5, 0.3],
+            [-0.2, 0.9],
+            [0.3, -0.35],
+            [0.2, 0.1],
+            [0.45, 0.0],
+            [0.0, 2.0],
+        ];
         for p in pts {
             let mut u = p;
             set.project(&mut u);
             assert!(set.contains(&u, 1e-9), "{u:?} infeasible");
             let d = ((u[0] - p[0]).powi(2) + (u[1] - p[1]).powi(2)).sqrt();
             let b = brute(&set, p);
-            assert!(d <= b + 1e-9, "p = {p:?}: projection distance {d} > grid {b}");
-            assert!(d >= b - 1e-3, "p = {p:?}: distance {d} below the grid's {b}");
+            assert!(
+                d <= b + 1e-9,
+                "p = {p:?}: projection distance {d} > grid {b}"
+            );
+            assert!(
+                d >= b - 1e-3,
+                "p = {p:?}: distance {d} below the grid's {b}"
+            );
         }
     }
 

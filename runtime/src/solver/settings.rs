@@ -133,7 +133,11 @@ impl AdmmSettings {
             return bad("alpha", self.alpha, "must lie in (0, 2)");
         }
         if !(self.adaptive_rho_tolerance.is_finite() && self.adaptive_rho_tolerance >= 1.0) {
-            return bad("adaptive_rho_tolerance", self.adaptive_rho_tolerance, "must be >= 1");
+            return bad(
+                "adaptive_rho_tolerance",
+                self.adaptive_rho_tolerance,
+                "must be >= 1",
+            );
         }
         if !(self.time_limit.is_finite() && self.time_limit >= 0.0) {
             return bad("time_limit", self.time_limit, "must be finite and >= 0");
@@ -143,5 +147,9 @@ impl AdmmSettings {
 }
 
 fn bad(name: &'static str, value: f64, reason: &'static str) -> Result<(), SetupError> {
-    Err(SetupError::BadSetting { name, value, reason })
+    Err(SetupError::BadSetting {
+        name,
+        value,
+        reason,
+    })
 }

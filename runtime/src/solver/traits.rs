@@ -24,9 +24,22 @@ pub trait LtvQp<const NX: usize, const NU: usize> {
     ///
     /// # Errors
     /// [`SetupError`] for wrong sizes, non-finite data or a Hessian that cannot be set up.
-    fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError>;
+    fn update_model_with_hessian(
+        &mut self,
+        a: &[f64],
+        b: &[f64],
+        c: &[f64],
+        extra: &[f64],
+    ) -> Result<(), SetupError>;
     /// Solves for `x0`, `refs` (`r_1..r_H`), `u_ref` and the input applied last.
-    fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, warm: WarmStart) -> SolveInfo;
+    fn solve(
+        &mut self,
+        x0: &[f64],
+        refs: &[f64],
+        u_ref: &[f64],
+        u_prev: Option<&[f64]>,
+        warm: WarmStart,
+    ) -> SolveInfo;
     /// The stacked inputs of the last solve.
     fn solution(&self) -> &[f64];
     /// Forgets the last solution.
@@ -42,16 +55,34 @@ macro_rules! impl_ltv_qp {
             fn condenser(&self) -> &Condenser<NX, NU> {
                 $t::condenser(self)
             }
-            fn set_stage_scales(&mut self, q: &[f64], r: &[f64], s: &[f64]) -> Result<(), SetupError> {
+            fn set_stage_scales(
+                &mut self,
+                q: &[f64],
+                r: &[f64],
+                s: &[f64],
+            ) -> Result<(), SetupError> {
                 self.condenser_mut().set_stage_scales(q, r, s)
             }
             fn update_model(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<(), SetupError> {
                 $t::update_model(self, a, b, c)
             }
-            fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> Result<(), SetupError> {
+            fn update_model_with_hessian(
+                &mut self,
+                a: &[f64],
+                b: &[f64],
+                c: &[f64],
+                extra: &[f64],
+            ) -> Result<(), SetupError> {
                 $t::update_model_with_hessian(self, a, b, c, extra)
             }
-            fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: Option<&[f64]>, warm: WarmStart) -> SolveInfo {
+            fn solve(
+                &mut self,
+                x0: &[f64],
+                refs: &[f64],
+                u_ref: &[f64],
+                u_prev: Option<&[f64]>,
+                warm: WarmStart,
+            ) -> SolveInfo {
                 $t::solve(self, x0, refs, u_ref, u_prev, warm)
             }
             fn solution(&self) -> &[f64] {

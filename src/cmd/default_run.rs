@@ -4,7 +4,8 @@
 //!    real-time iteration, with their times.
 //! 2. The paper's task (its Fig. 3) on the project's own warehouse map: A -> B -> C by A*,
 //!    MPC smoothing with corridors (Algorithm 1) and velocity planning.
-//! 3. The dynamic controllers (paper Section V): RESO against PID, case 1 (empty) and case 2
+//! 3. Table I: MPC + PID, A* + MPC and MPC + MPC on the kinematic model.
+//! 4. The dynamic controllers (paper Section V): RESO against PID, case 1 (empty) and case 2
 //!    (payload three times the vehicle's mass, f_e = 0.2 M, tau_e = 0.2 I).
 //!
 //! Writes `out/summary.json`, `out/original.csv` and `out/trajectory.csv`.
@@ -12,6 +13,7 @@
 use super::plan::plan_poses;
 use super::CliError;
 use agv_controllers::dynamics::{run_case, Case, CommandProfile, ExperimentSettings};
+use agv_controllers::scenario::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::solvers::{
     paper_input_set, realtime_fista_settings, TrackingFixture, UnicycleFista20,
 };
@@ -100,13 +102,45 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         planned.trajectory.duration()
     );
 
-    // 3. Dynamics.
+    // 3. Table I on the kinematic model (commands held at 20 Hz, first-order velocity response,
+    //    acceleration limits, localisation noise; errors on the true pose).
+    let plain = ScenarioSettings::plain();
+    let lag = plain.lag_aware();
+    let scen = plan_paper(&lag).map_err(internal)?;
+    let mut table = Vec::new();
+    println!(
+        "Table I (kinematic model, seed {}; position error against the time-indexed reference, m)",
+        lag.sim.seed
+    );
+    println!(
+        "  {:<44} {:>8} {:>8} {:>8}   paper (MPC+MPC 0.028 / 0.008 / 0.011)",
+        "scheme", "e_max", "e_mean", "e_rmse"
+    );
+    for (label, st) in [("", &lag), (" (paper's controller as written)", &plain)] {
+        for scheme in Scheme::ALL {
+            let run = run_scheme(&scen, scheme, st).map_err(internal)?;
+            let e = run.report.position;
+            println!(
+                "  {:<44} {:>8.4} {:>8.4} {:>8.4}",
+                format!("{}{label}", scheme.as_str()),
+                e.max,
+                e.mean,
+                e.rmse
+            );
+            table.push(json!({"scheme": scheme.as_str(), "controller": if label.is_empty() { "lag_aware" } else { "plain" },
+                              "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse, "goals_reached": run.report.goals_reached(),
+                              "collision_free": run.report.collision_free}));
+        }
+    }
+    println!();
+
+    // 4. Dynamics.
     let settings = ExperimentSettings::default();
     let profile = CommandProfile::mpc_like();
     let mut cases = Vec::new();
     println!("Dynamic control (RMSE of v in m/s, of omega in rad/s)");
     println!(
-        "  {:<34} {:>10} {:>10} {:>10} {:>10}",
+        "  {:<44} {:>10} {:>10} {:>10} {:>10}",
         "case", "RESO v", "RESO w", "PID v", "PID w"
     );
     for (n, case) in [(1, Case::One), (2, Case::Two)] {
@@ -117,7 +151,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
             "2: payload 3 M0, f_e = 0.2 M, tau_e = 0.2 I"
         };
         println!(
-            "  {:<34} {:>10.5} {:>10.5} {:>10.5} {:>10.5}",
+            "  {:<44} {:>10.5} {:>10.5} {:>10.5} {:>10.5}",
             name, r.reso.v.rmse, r.reso.omega.rmse, r.pid.v.rmse, r.pid.omega.rmse
         );
         cases.push(json!({"case": n, "reso": {"v_rmse": r.reso.v.rmse, "omega_rmse": r.reso.omega.rmse, "v_max": r.reso.v.max, "omega_max": r.reso.omega.max},
@@ -141,6 +175,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         "planning": {"status": planned.status.as_str(), "original_length_m": planned.original_length_m, "smoothed_length_m": planned.smoothed_length_m,
                      "planning_time_ms": planned.planning_time_ms, "smoothing_time_ms": planned.smoothing_time_ms, "max_deviation_m": planned.max_deviation_m,
                      "min_clearance_m": planned.min_clearance_m, "duration_s": planned.trajectory.duration()},
+        "table_i": table,
         "dynamics": cases,
     });
     std::fs::write(

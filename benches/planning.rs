@@ -110,5 +110,41 @@ fn bench_velocity(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, bench_astar, bench_inflate, bench_velocity);
+/// Algorithm 1 without a map: the anchors' 201-waypoint path (IPOPT: 148 ms), and zig-zag
+/// paths of 200, 1000 and 5000 waypoints (the cost per waypoint should stay flat).
+fn bench_smoothing(c: &mut Criterion) {
+    use agv_controllers::smoothing::{anchor_rough_path, smooth_free, SmoothingSettings};
+    let set = SmoothingSettings::default();
+    let mut group = c.benchmark_group("smooth");
+    group.sample_size(10);
+    let anchor = anchor_rough_path();
+    group.bench_function("anchor_path", |b| {
+        b.iter(|| smooth_free(black_box(&anchor), &set).map(|s| s.objective_sum()))
+    });
+    for n in [200usize, 1000, 5000] {
+        // A staircase of 20-cell runs alternating east and north-east: turns every 20 steps.
+        let mut p = vec![[0.0, 0.0]];
+        for i in 1..n {
+            let [x, y] = p[i - 1];
+            let diag = (i / 20) % 2 == 1;
+            p.push(if diag {
+                [x + 0.05, y + 0.05]
+            } else {
+                [x + 0.05, y]
+            });
+        }
+        group.bench_function(format!("length/{n}"), |b| {
+            b.iter(|| smooth_free(black_box(&p), &set).map(|s| s.objective_sum()))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(
+    benches,
+    bench_astar,
+    bench_inflate,
+    bench_velocity,
+    bench_smoothing
+);
 criterion_main!(benches);

@@ -9,6 +9,7 @@
 pub mod astar;
 pub mod baselines;
 pub mod dynamics;
+pub mod hierarchy;
 pub mod kinematic;
 pub mod map;
 pub mod pid;

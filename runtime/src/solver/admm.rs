@@ -7,7 +7,7 @@
 
 use super::condense::Condenser;
 use super::error::{check_finite, check_len, SetupError};
-use super::fista::{build_sets, check_symmetric};
+use super::fista::{build_sets, check_qp};
 use super::kernels::{inf_norm, symv};
 use super::problem::{InputSet, Weights};
 use super::project::StagePolygon;
@@ -243,14 +243,8 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
     /// # Errors
     /// As [`super::FistaQp::load_qp`].
     pub fn load_qp(&mut self, p: &[f64], q: &[f64], c0: f64) -> Result<(), SetupError> {
-        let n = self.q.len();
         self.ready = false;
-        check_len("P", p, n * n)?;
-        check_len("q", q, n)?;
-        check_finite("P", p)?;
-        check_finite("q", q)?;
-        check_finite("c0", &[c0])?;
-        check_symmetric(p, n)?;
+        check_qp(p, q, c0, self.q.len())?;
         self.raw_p.copy_from_slice(p);
         self.q.copy_from_slice(q);
         self.c0 = c0;

@@ -175,14 +175,8 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
     /// # Allocation
     /// None.
     pub fn load_qp(&mut self, p: &[f64], q: &[f64], c0: f64) -> Result<(), SetupError> {
-        let n = self.q.len();
         self.ready = false;
-        check_len("P", p, n * n)?;
-        check_len("q", q, n)?;
-        check_finite("P", p)?;
-        check_finite("q", q)?;
-        check_finite("c0", &[c0])?;
-        check_symmetric(p, n)?;
+        check_qp(p, q, c0, self.q.len())?;
         self.raw_p.copy_from_slice(p);
         self.q.copy_from_slice(q);
         self.c0 = c0;
@@ -542,6 +536,16 @@ pub(crate) fn build_sets<const NU: usize>(
             )
         })
         .collect()
+}
+
+/// Checks a condensed QP given directly: sizes, finiteness, symmetry.
+pub(crate) fn check_qp(p: &[f64], q: &[f64], c0: f64, n: usize) -> Result<(), SetupError> {
+    check_len("P", p, n * n)?;
+    check_len("q", q, n)?;
+    check_finite("P", p)?;
+    check_finite("q", q)?;
+    check_finite("c0", &[c0])?;
+    check_symmetric(p, n)
 }
 
 pub(crate) fn check_symmetric(p: &[f64], n: usize) -> Result<(), SetupError> {

@@ -24,9 +24,7 @@
 //! [`crate::kinematic::simulate`] does on the kinematic model.
 
 use crate::dynamics::Case;
-use crate::kinematic::{
-    cross_track_error, wrap_angle, ErrorStats, GoalCheck, LocalisationNoise,
-};
+use crate::kinematic::{cross_track_error, wrap_angle, ErrorStats, GoalCheck, LocalisationNoise};
 use crate::map::Pose;
 use crate::scenario::{PlannedScenario, ScenarioSettings};
 use crate::tracking::{TrackCommand, Tracker, TrackingError, TrackingMpc, TrackingSettings};
@@ -260,7 +258,10 @@ impl Hierarchy {
     ///
     /// # Allocation
     /// The MPC's solver and a copy of `reference`.
-    pub fn new(reference: &Trajectory, settings: &HierarchySettings) -> Result<Self, HierarchyError> {
+    pub fn new(
+        reference: &Trajectory,
+        settings: &HierarchySettings,
+    ) -> Result<Self, HierarchyError> {
         settings.validate()?;
         let tracking = TrackingSettings {
             tick_s: HIGH_TICK_S,
@@ -444,7 +445,7 @@ pub fn run_hierarchy_with(
                 .filter(|p| (p.x - g.x).hypot(p.y - g.y) < 1e-6)
                 .map(|p| p.t);
             let a = at.next().unwrap_or(tr.last().t);
-            let b = at.last().unwrap_or(a);
+            let b = at.next_back().unwrap_or(a);
             if gi + 1 == goals.len() {
                 (t_end - 0.5 * HIGH_TICK_S, f64::INFINITY)
             } else {

@@ -13,6 +13,7 @@
 use super::plan::plan_poses;
 use super::CliError;
 use agv_controllers::dynamics::{run_case, Case, CommandProfile, ExperimentSettings};
+use agv_controllers::hierarchy::{run_hierarchy, Load};
 use agv_controllers::scenario::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::solvers::{
     paper_input_set, realtime_fista_settings, TrackingFixture, UnicycleFista20,
@@ -131,6 +132,24 @@ pub fn run(out: &Path) -> Result<(), CliError> {
                               "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse, "goals_reached": run.report.goals_reached(),
                               "collision_free": run.report.collision_free}));
         }
+    }
+    println!("  full hierarchy (MPC 20 Hz + RESO 100 Hz + eq1 plant 1 kHz; paper's experiment 0 kg 0.071 / 0.019, 60 kg 0.105 / 0.029)");
+    for load in [
+        Load::Payload { mass_kg: 0.0 },
+        Load::Payload { mass_kg: 60.0 },
+        Load::Case2,
+    ] {
+        let r = run_hierarchy(&scen, load, lag.sim.seed).map_err(internal)?;
+        let e = r.position;
+        println!(
+            "  {:<44} {:>8.4} {:>8.4} {:>8.4}",
+            format!("hierarchy, {}", load.name()),
+            e.max,
+            e.mean,
+            e.rmse
+        );
+        table.push(json!({"scheme": "hierarchy", "load": load.name(), "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse,
+                          "goals_reached": r.goals.iter().all(|g| g.reached), "collision_free": r.collision_free}));
     }
     println!();
 

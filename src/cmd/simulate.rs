@@ -20,6 +20,7 @@
 //! ```
 
 use super::CliError;
+use agv_controllers::hierarchy::{run_hierarchy, Load};
 use agv_controllers::kinematic::SimSettings;
 use agv_controllers::scenario::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::tracking::{StepTiming, TrackingSettings};
@@ -143,7 +144,36 @@ pub fn run(a: Args) -> Result<(), CliError> {
         groups.push(Value::Object(schemes));
     }
     let plain_schemes = groups.pop().expect("two groups");
-    let schemes = groups.pop().expect("two groups");
+    let mut schemes = groups.pop().expect("two groups");
+    // The full hierarchy (tracking MPC at 20 Hz, RESO at 100 Hz, the eq1 plant at 1 kHz), named
+    // by payload: hierarchy_0kg, hierarchy_60kg, and hierarchy_case2 (3 M0 payload, f_e, tau_e).
+    for load in [
+        Load::Payload { mass_kg: 0.0 },
+        Load::Payload { mass_kg: 60.0 },
+        Load::Case2,
+    ] {
+        let r =
+            run_hierarchy(&plan, load, a.seed).map_err(|e| CliError::Internal(e.to_string()))?;
+        let name = match load {
+            Load::Payload { mass_kg } => format!("hierarchy_{}kg", mass_kg.round() as i64),
+            Load::Case2 => "hierarchy_case2".to_string(),
+        };
+        let mut entry = stats(&r.position);
+        if let Value::Object(o) = &mut entry {
+            o.insert("cross_track".into(), stats(&r.cross_track));
+            o.insert(
+                "goals_reached".into(),
+                json!(r.goals.iter().all(|g| g.reached)),
+            );
+            o.insert("fallbacks".into(), json!(r.fallbacks));
+            o.insert("max_torque_nm".into(), json!(r.max_torque_nm));
+            o.insert("collision_free".into(), json!(r.collision_free));
+            o.insert("min_clearance_m".into(), json!(r.min_clearance_m));
+        }
+        if let Value::Object(m) = &mut schemes {
+            m.insert(name, entry);
+        }
+    }
     let out = json!({
         "scenario": "paper",
         "seed": a.seed,

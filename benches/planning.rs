@@ -140,11 +140,36 @@ fn bench_smoothing(c: &mut Criterion) {
     group.finish();
 }
 
+/// One 20 Hz tick of the hierarchy: an MPC solve and five RESO ticks with their 50 plant
+/// RK4 steps, along the paper scenario (restarted at the end of the reference).
+fn bench_hierarchy(c: &mut Criterion) {
+    use agv_controllers::hierarchy::{Hierarchy, HierarchySettings, Load, HIGH_TICK_S};
+    use agv_controllers::scenario::{plan_paper, ScenarioSettings};
+    let plan =
+        plan_paper(&ScenarioSettings::plain().lag_aware()).expect("the paper scenario plans");
+    let settings = HierarchySettings::with(Load::Payload { mass_kg: 0.0 }, 1);
+    let mut h = Hierarchy::new(&plan.mpc_reference, &settings).expect("valid settings");
+    let end = plan.mpc_reference.duration();
+    let mut k = 0usize;
+    c.bench_function("tick/hierarchy", |b| {
+        b.iter(|| {
+            if k as f64 * HIGH_TICK_S > end {
+                h = Hierarchy::new(&plan.mpc_reference, &settings).expect("valid settings");
+                k = 0;
+            }
+            let t = k as f64 * HIGH_TICK_S;
+            k += 1;
+            black_box(h.tick(t))
+        })
+    });
+}
+
 criterion_group!(
     benches,
     bench_astar,
     bench_inflate,
     bench_velocity,
-    bench_smoothing
+    bench_smoothing,
+    bench_hierarchy
 );
 criterion_main!(benches);

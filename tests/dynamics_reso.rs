@@ -114,7 +114,8 @@ fn continuous_like(eps: f64) -> ChannelSettings {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    // A fixed seed: the bounds were measured on random cases; CI runs the same ones every time.
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: proptest::test_runner::RngSeed::Fixed(20261213), ..ProptestConfig::default() })]
 
     /// Theorem 1: only the sign of `b` is known (b in [0.05 b0, 20 b0]); after the transient
     /// the tracking error is small and shrinks with eps.

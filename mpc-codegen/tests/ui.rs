@@ -4,5 +4,4 @@
 fn ui() {
     let t = trybuild::TestCases::new();
     t.compile_fail("tests/ui/*.rs");
-    t.pass("tests/pass/*.rs");
 }

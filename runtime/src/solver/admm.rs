@@ -7,7 +7,7 @@
 
 use super::condense::Condenser;
 use super::error::{check_finite, check_len, SetupError};
-use super::fista::{build_sets, check_qp};
+use super::fista::{build_sets, check_qp, start_point};
 use super::kernels::{inf_norm, symv};
 use super::problem::{InputSet, Weights};
 use super::project::StagePolygon;
@@ -475,32 +475,14 @@ impl<const NX: usize, const NU: usize> AdmmQp<NX, NU> {
         for j in 0..n {
             self.qs[j] = self.d[j] * self.q[j];
         }
-        let mut keep_dual = false;
-        match warm {
-            WarmStart::Previous if self.has_solution => {
-                for j in 0..n {
-                    self.x[j] = self.sol[j] / self.d[j];
-                }
-                keep_dual = true;
-            }
-            WarmStart::Shifted if self.has_solution => {
-                for j in 0..n {
-                    let src = if j + NU < n { j + NU } else { j };
-                    self.x[j] = self.sol[src] / self.d[j];
-                }
-                keep_dual = true;
-            }
-            WarmStart::Given(u) if u.len() == n && u.iter().all(|x| x.is_finite()) => {
-                for j in 0..n {
-                    self.x[j] = u[j] / self.d[j];
-                }
-            }
-            _ => {
-                for j in 0..n {
-                    self.x[j] = u_ref.map_or(0.0, |u| u[j]) / self.d[j];
-                }
-            }
-        }
+        let keep_dual = start_point::<NU>(
+            warm,
+            &self.sol,
+            self.has_solution,
+            u_ref,
+            &self.d,
+            &mut self.x,
+        );
         if keep_dual {
             self.y.copy_from_slice(&self.y_sol);
         } else {

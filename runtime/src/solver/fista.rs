@@ -323,29 +323,14 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
             self.qs[j] = self.d[j] * self.q[j];
         }
         // Starting point, in scaled coordinates.
-        match warm {
-            WarmStart::Previous if self.has_solution => {
-                for j in 0..n {
-                    self.y[j] = self.sol[j] / self.d[j];
-                }
-            }
-            WarmStart::Shifted if self.has_solution => {
-                for j in 0..n {
-                    let src = if j + NU < n { j + NU } else { j };
-                    self.y[j] = self.sol[src] / self.d[j];
-                }
-            }
-            WarmStart::Given(u) if u.len() == n && u.iter().all(|x| x.is_finite()) => {
-                for j in 0..n {
-                    self.y[j] = u[j] / self.d[j];
-                }
-            }
-            _ => {
-                for j in 0..n {
-                    self.y[j] = u_ref.map_or(0.0, |u| u[j]) / self.d[j];
-                }
-            }
-        }
+        start_point::<NU>(
+            warm,
+            &self.sol,
+            self.has_solution,
+            u_ref,
+            &self.d,
+            &mut self.y,
+        );
         project_all(&self.sets_scaled, &mut self.y);
         self.w.copy_from_slice(&self.y);
         let inv_l = 1.0 / self.lip;
@@ -536,6 +521,47 @@ pub(crate) fn build_sets<const NU: usize>(
             )
         })
         .collect()
+}
+
+/// Writes the scaled starting point `y = U / d` for `warm` into `y`; returns whether it came
+/// from the stored solution (`Previous` or `Shifted`). `Cold`, and a warm start that is not
+/// available or not finite, start from `u_ref` (zero without one).
+pub(crate) fn start_point<const NU: usize>(
+    warm: WarmStart,
+    sol: &[f64],
+    has_solution: bool,
+    u_ref: Option<&[f64]>,
+    d: &[f64],
+    y: &mut [f64],
+) -> bool {
+    let n = y.len();
+    match warm {
+        WarmStart::Previous if has_solution => {
+            for j in 0..n {
+                y[j] = sol[j] / d[j];
+            }
+            true
+        }
+        WarmStart::Shifted if has_solution => {
+            for j in 0..n {
+                let src = if j + NU < n { j + NU } else { j };
+                y[j] = sol[src] / d[j];
+            }
+            true
+        }
+        WarmStart::Given(u) if u.len() == n && u.iter().all(|x| x.is_finite()) => {
+            for j in 0..n {
+                y[j] = u[j] / d[j];
+            }
+            false
+        }
+        _ => {
+            for j in 0..n {
+                y[j] = u_ref.map_or(0.0, |u| u[j]) / d[j];
+            }
+            false
+        }
+    }
 }
 
 /// Checks a condensed QP given directly: sizes, finiteness, symmetry.

@@ -32,8 +32,8 @@ use crate::velocity::Trajectory;
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::observer::{ResoController, ResoError, ResoSettings};
 use agv_runtime::plant::{
-    NoiseSettings, ParamError, Payload, Plant, PlantSettings, VehicleParams, VehicleState,
-    WheelInput,
+    Actuation, Disturbance, NoiseSettings, ParamError, Payload, Plant, PlantSettings,
+    VehicleParams, VehicleState, WheelInput,
 };
 
 /// High-level (MPC) period (s): 20 Hz.
@@ -56,14 +56,47 @@ pub enum Load {
     /// Case 2 of the RESO experiment ([`Case::Two`]): a payload of three times the vehicle's
     /// mass and `f_e = 0.2 M`, `tau_e = 0.2 I` with the loaded `M`, `I`.
     Case2,
+    /// A payload of `mass_kg` at the vehicle's centre and a constant external force `force_n`
+    /// (N, along the heading) and torque `torque_nm` (N m).
+    Custom {
+        /// Payload mass (kg).
+        mass_kg: f64,
+        /// External force `f_e` (N).
+        force_n: f64,
+        /// External torque `tau_e` (N m).
+        torque_nm: f64,
+    },
 }
 
 impl Load {
-    /// A short name: `payload_0kg`, `payload_60kg`, `case2`.
+    /// A short name: `payload_0kg`, `payload_60kg`, `case2`, `payload_60kg_f6n_t0.5nm`.
     pub fn name(&self) -> String {
         match *self {
             Load::Payload { mass_kg } => format!("payload_{mass_kg}kg"),
             Load::Case2 => "case2".to_string(),
+            Load::Custom {
+                mass_kg,
+                force_n,
+                torque_nm,
+            } => format!("payload_{mass_kg}kg_f{force_n}n_t{torque_nm}nm"),
+        }
+    }
+
+    /// The key of a hierarchy run in `agv simulate`'s `schemes`: `hierarchy_0kg`,
+    /// `hierarchy_60kg`, `hierarchy_case2`, or `hierarchy_` + [`Load::name`] for a custom load.
+    pub fn scheme_key(&self) -> String {
+        match *self {
+            Load::Payload { mass_kg } => format!("hierarchy_{}kg", mass_kg.round() as i64),
+            Load::Case2 => "hierarchy_case2".to_string(),
+            Load::Custom { .. } => format!("hierarchy_{}", self.name()),
+        }
+    }
+
+    /// The payload mass (kg).
+    pub fn payload_kg(&self, params: &VehicleParams) -> f64 {
+        match *self {
+            Load::Payload { mass_kg } | Load::Custom { mass_kg, .. } => mass_kg,
+            Load::Case2 => 3.0 * params.mass_kg,
         }
     }
 
@@ -79,6 +112,18 @@ impl Load {
                 ..Case::One.plant_settings(params, noise)
             },
             Load::Case2 => Case::Two.plant_settings(params, noise),
+            Load::Custom {
+                mass_kg,
+                force_n,
+                torque_nm,
+            } => PlantSettings {
+                payload: Payload {
+                    mass_kg,
+                    offset_m: [0.0, 0.0],
+                },
+                disturbance: Disturbance::Constant { force_n, torque_nm },
+                ..Case::One.plant_settings(params, noise)
+            },
         };
         PlantSettings {
             dt_s: PLANT_DT_S,
@@ -101,9 +146,14 @@ pub struct HierarchySettings {
     pub tracking: TrackingSettings,
     /// Kinematic limits of the MPC. Default the paper's.
     pub limits: KinematicLimits,
-    /// The RESO controller; `wheel_output_max` is replaced by the vehicle's torque limit and
-    /// `dt_s`, `command_period_s` by [`LOW_TICK_S`], [`HIGH_TICK_S`]. Default the paper's.
+    /// The RESO controller; `wheel_output_max` is replaced by the vehicle's torque limit (or
+    /// the motors' voltage limit, see [`HierarchySettings::actuation`]) and `dt_s`,
+    /// `command_period_s` by [`LOW_TICK_S`], [`HIGH_TICK_S`]. Default the paper's.
     pub reso: ResoSettings,
+    /// What the RESO drives: wheel torques (`eq1` as written, the default) or motor voltages
+    /// through the plant's DC motors, as on the paper's vehicle
+    /// ([`HierarchySettings::with_motors`]).
+    pub actuation: Actuation,
     /// Standard deviation of the velocity measurement noise (m/s, rad/s). Default 0.001 and
     /// 0.003 (as in [`crate::dynamics::ExperimentSettings`]).
     pub velocity_noise: [f64; 2],
@@ -156,6 +206,7 @@ impl Default for HierarchySettings {
             tracking: hierarchy_tracking(),
             limits: sc.limits,
             reso: ResoSettings::default(),
+            actuation: Actuation::Torque,
             velocity_noise: [0.001, 0.003],
             position_noise_m: 0.01,
             heading_noise_rad: 0.5f64.to_radians(),
@@ -174,6 +225,30 @@ impl HierarchySettings {
             load,
             seed,
             ..Self::default()
+        }
+    }
+
+    /// These settings driving the plant's DC motors by voltage, as the paper's vehicle is
+    /// driven (its Figs. 12c and 13c): the RESO's outputs are the motor voltages of `eq22`,
+    /// limited to the motors' `voltage_max_v`, with `M_v = M_omega = 20` (back-EMF takes about
+    /// 4 V per wheel at 0.4 m/s, so the torque-drive bounds of 10 are too tight).
+    pub fn with_motors(self) -> Self {
+        Self {
+            actuation: Actuation::DcMotor,
+            reso: ResoSettings {
+                m_v: 20.0,
+                m_omega: 20.0,
+                ..self.reso
+            },
+            ..self
+        }
+    }
+
+    /// The RESO's per-wheel output limit: the torque limit (N m) or the voltage limit (V).
+    pub fn wheel_output_max(&self) -> f64 {
+        match self.actuation {
+            Actuation::Torque => self.params.wheel_torque_max_nm,
+            Actuation::DcMotor => self.params.motor.voltage_max_v,
         }
     }
 
@@ -234,8 +309,14 @@ pub struct TickReport {
     pub poses: [[f64; 3]; LOW_TICKS],
     /// True `(v, omega)` at the start of each low-level tick.
     pub velocities: [[f64; 2]; LOW_TICKS],
-    /// Wheel torques `(T_r, T_l)` (N m) the RESO applied in each low-level tick.
+    /// Wheel inputs `(T_r, T_l)` the RESO applied in each low-level tick: torques (N m), or
+    /// motor voltages (V) under [`Actuation::DcMotor`].
     pub torques: [[f64; 2]; LOW_TICKS],
+    /// The RESO's estimates `(d_v_hat, d_omega_hat)` (m/s^2, rad/s^2) in each low-level tick.
+    pub estimates: [[f64; 2]; LOW_TICKS],
+    /// The wheel torques (N m) at the start of each low-level tick (equal to `torques` under
+    /// torque drive; the motors' `k_t i` under voltage drive).
+    pub wheel_torques: [[f64; 2]; LOW_TICKS],
 }
 
 /// The tick-driven hierarchy: tracking MPC, RESO and plant; see the [module docs](self).
@@ -270,7 +351,7 @@ impl Hierarchy {
         };
         let mpc = TrackingMpc::new(reference, tracking)?;
         let reso = ResoController::new(ResoSettings {
-            wheel_output_max: settings.params.wheel_torque_max_nm,
+            wheel_output_max: settings.wheel_output_max(),
             dt_s: LOW_TICK_S,
             command_period_s: HIGH_TICK_S,
             ..settings.reso
@@ -280,7 +361,10 @@ impl Hierarchy {
             omega_std_radps: settings.velocity_noise[1],
             seed: settings.seed.wrapping_add(1),
         };
-        let mut plant = Plant::new(settings.load.plant_settings(&settings.params, noise))?;
+        let mut plant = Plant::new(PlantSettings {
+            actuation: settings.actuation,
+            ..settings.load.plant_settings(&settings.params, noise)
+        })?;
         let p = reference.first().pose();
         plant.set_state(VehicleState {
             x_m: p[0],
@@ -339,6 +423,8 @@ impl Hierarchy {
             poses: [[0.0; 3]; LOW_TICKS],
             velocities: [[0.0; 2]; LOW_TICKS],
             torques: [[0.0; 2]; LOW_TICKS],
+            estimates: [[0.0; 2]; LOW_TICKS],
+            wheel_torques: [[0.0; 2]; LOW_TICKS],
         };
         for j in 0..LOW_TICKS {
             let s = *self.plant.state();
@@ -347,6 +433,11 @@ impl Hierarchy {
             let m = self.plant.measure();
             let u = self.reso.step(m.v_mps, m.omega_radps);
             out.torques[j] = [u.right, u.left];
+            out.estimates[j] = [u.d_v_hat, u.d_omega_hat];
+            out.wheel_torques[j] = self.plant.wheel_torques(WheelInput {
+                right: u.right,
+                left: u.left,
+            });
             self.plant.advance(
                 WheelInput {
                     right: u.right,
@@ -390,6 +481,75 @@ pub struct HierarchyReport {
     pub collision_free: bool,
     /// Smallest clearance of the driven path to the footprint grid's blocking cells (m).
     pub min_clearance_m: f64,
+    /// Largest |RESO output| per wheel: torque (N m) or motor voltage (V), by
+    /// [`HierarchySettings::actuation`].
+    pub max_wheel_input: f64,
+    /// The run at 100 Hz.
+    pub log: Vec<HierarchyLogRow>,
+}
+
+/// One low-level (100 Hz) row of a hierarchy run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HierarchyLogRow {
+    /// Time (s).
+    pub t: f64,
+    /// True pose `[x, y, theta]`.
+    pub pose: [f64; 3],
+    /// The reference at `t`, `[x, y, theta]`.
+    pub reference: [f64; 3],
+    /// The reference's `(v, omega)` at `t`.
+    pub reference_velocity: [f64; 2],
+    /// The MPC's command `(v_r, w_r)` in force.
+    pub command: [f64; 2],
+    /// True `(v, omega)`.
+    pub velocity: [f64; 2],
+    /// The RESO's wheel outputs `(right, left)`: N m, or V under motor drive.
+    pub wheel_input: [f64; 2],
+    /// The wheel torques `(T_r, T_l)` (N m).
+    pub wheel_torque: [f64; 2],
+    /// The RESO's estimates `(d_v_hat, d_omega_hat)`.
+    pub estimate: [f64; 2],
+}
+
+impl HierarchyReport {
+    /// Writes [`HierarchyReport::log`] as CSV with the header
+    /// `t,x,y,theta,x_ref,y_ref,theta_ref,v_ref,w_ref,v_cmd,w_cmd,v,w,u_right,u_left,torque_right,torque_left,d_v_hat,d_w_hat`
+    /// (`u_*` are N m under torque drive, V under motor drive).
+    ///
+    /// # Errors
+    /// The writer's.
+    pub fn write_csv<W: std::io::Write>(&self, mut out: W) -> std::io::Result<()> {
+        writeln!(
+            out,
+            "t,x,y,theta,x_ref,y_ref,theta_ref,v_ref,w_ref,v_cmd,w_cmd,v,w,u_right,u_left,torque_right,torque_left,d_v_hat,d_w_hat"
+        )?;
+        for r in &self.log {
+            writeln!(
+                out,
+                "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                r.t,
+                r.pose[0],
+                r.pose[1],
+                r.pose[2],
+                r.reference[0],
+                r.reference[1],
+                r.reference[2],
+                r.reference_velocity[0],
+                r.reference_velocity[1],
+                r.command[0],
+                r.command[1],
+                r.velocity[0],
+                r.velocity[1],
+                r.wheel_input[0],
+                r.wheel_input[1],
+                r.wheel_torque[0],
+                r.wheel_torque[1],
+                r.estimate[0],
+                r.estimate[1]
+            )?;
+        }
+        out.flush()
+    }
 }
 
 impl HierarchyReport {
@@ -473,7 +633,9 @@ pub fn run_hierarchy_with(
         }
     };
     let (mut violations, mut non_finite, mut max_torque) = (0, 0, 0.0f64);
+    let mut max_input = 0.0f64;
     let mut max_vel = [0.0f64; 2];
+    let mut log = Vec::with_capacity(n);
     for k in 0..ticks {
         let t = t0 + k as f64 * HIGH_TICK_S;
         let out = h.tick(t);
@@ -481,14 +643,28 @@ pub fn run_hierarchy_with(
             violations += 1;
         }
         for j in 0..LOW_TICKS {
-            score(t + j as f64 * LOW_TICK_S, &out.poses[j], &mut best);
-            for x in out.torques[j] {
-                if x.is_finite() {
-                    max_torque = max_torque.max(x.abs());
+            let tj = t + j as f64 * LOW_TICK_S;
+            score(tj, &out.poses[j], &mut best);
+            for (x, tq) in out.torques[j].into_iter().zip(out.wheel_torques[j]) {
+                if x.is_finite() && tq.is_finite() {
+                    max_input = max_input.max(x.abs());
+                    max_torque = max_torque.max(tq.abs());
                 } else {
                     non_finite += 1;
                 }
             }
+            let r = tr.sample_at(tj);
+            log.push(HierarchyLogRow {
+                t: tj,
+                pose: out.poses[j],
+                reference: [r.x, r.y, r.theta],
+                reference_velocity: [r.v_ref, r.w_ref],
+                command: [out.command.v, out.command.w],
+                velocity: out.velocities[j],
+                wheel_input: out.torques[j],
+                wheel_torque: out.wheel_torques[j],
+                estimate: out.estimates[j],
+            });
             max_vel[0] = max_vel[0].max(out.velocities[j][0].abs());
             max_vel[1] = max_vel[1].max(out.velocities[j][1].abs());
         }
@@ -519,5 +695,7 @@ pub fn run_hierarchy_with(
         max_velocity: max_vel,
         collision_free: check.is_collision_free(),
         min_clearance_m: check.min_clearance_m,
+        max_wheel_input: max_input,
+        log,
     })
 }

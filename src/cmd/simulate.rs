@@ -154,10 +154,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
     ] {
         let r =
             run_hierarchy(&plan, load, a.seed).map_err(|e| CliError::Internal(e.to_string()))?;
-        let name = match load {
-            Load::Payload { mass_kg } => format!("hierarchy_{}kg", mass_kg.round() as i64),
-            Load::Case2 => "hierarchy_case2".to_string(),
-        };
+        let name = load.scheme_key();
         let mut entry = stats(&r.position);
         if let Value::Object(o) = &mut entry {
             o.insert("cross_track".into(), stats(&r.cross_track));

@@ -549,6 +549,14 @@ impl Plant {
         ]
     }
 
+    /// Wheel torques `[T_r, T_l]` (N m) that `input` produces at the current state, after the
+    /// torque limit: `input` itself under [`Actuation::Torque`], the motors' `k_t i` under
+    /// [`Actuation::DcMotor`].
+    pub fn wheel_torques(&self, input: WheelInput) -> [f64; 2] {
+        let (tr, tl) = self.torques(input, &self.state.to_array());
+        [tr, tl]
+    }
+
     /// `(v', omega')` at the current state and time under `input`.
     pub fn acceleration(&self, input: WheelInput) -> (f64, f64) {
         let d = self.derivative(self.time_s, &self.state.to_array(), input);

@@ -8,7 +8,16 @@ use std::process::ExitCode;
 /// Hierarchical MPC + RESO controller for an autonomous ground vehicle.
 #[derive(Parser)]
 #[command(name = "agv", version, about, long_about = None)]
+#[command(
+    after_help = "With no subcommand, runs the embedded default scenario (the paper's task on the built-in map:\nplanning, Table I, the hierarchy at 0 and 60 kg and in case 2, RESO against PID) and writes\nreport.md, summary.json, figures and CSV logs into --out.\n\nExamples:\n  agv\n  agv --out results -v\n  agv simulate --scenario scenarios/default.toml --out out/sim"
+)]
 struct Cli {
+    /// Output directory of the default run.
+    #[arg(long, default_value = "out", global = false)]
+    out: std::path::PathBuf,
+    /// Log progress (-v info, -vv debug) to stderr.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -31,6 +40,18 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if cli.verbose > 0 {
+        let level = if cli.verbose == 1 {
+            tracing::Level::INFO
+        } else {
+            tracing::Level::DEBUG
+        };
+        tracing_subscriber::fmt()
+            .with_max_level(level)
+            .with_writer(std::io::stderr)
+            .with_target(false)
+            .init();
+    }
     let result = match cli.command {
         Some(Command::Nmpc(a)) => cmd::nmpc::run(a),
         Some(Command::Qp(a)) => cmd::qp::run(a),
@@ -38,7 +59,7 @@ fn main() -> ExitCode {
         Some(Command::Simulate(a)) => cmd::simulate::run(a),
         Some(Command::Plan(a)) => cmd::plan::run(a),
         Some(Command::Smooth(a)) => cmd::smooth::run(a),
-        None => cmd::default_run(),
+        None => cmd::default_run(&cli.out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -789,6 +789,64 @@ pub fn run_case_with_pid(
     })
 }
 
+/// [`run_case`] with one [`TraceRow`] per tick of each controller: `(report, RESO trace, PID
+/// trace)`.
+///
+/// # Errors
+/// Bad settings.
+pub fn run_case_traced(
+    case: Case,
+    settings: &ExperimentSettings,
+    profile: &CommandProfile,
+) -> Result<(CaseReport, Vec<TraceRow>, Vec<TraceRow>), DynamicsError> {
+    let tuned = tune_vehicle_pid(settings)?;
+    let plant = case.plant_settings(&settings.params, settings.noise);
+    let reso = ResoSettings {
+        wheel_output_max: settings.params.wheel_torque_max_nm,
+        ..settings.reso
+    };
+    let (mut tr, mut tp) = (Vec::new(), Vec::new());
+    let report = CaseReport {
+        reso: run_reso_traced(plant, reso, profile, Some(&mut tr))?,
+        pid: run_pid_traced(
+            plant,
+            [tuned[0].gains, tuned[1].gains],
+            settings.pid_output_max,
+            reso.dt_s,
+            profile,
+            Some(&mut tp),
+        )?,
+    };
+    Ok((report, tr, tp))
+}
+
+/// Writes traced rows as CSV: `t,v_ref,w_ref,v,w,u_v,u_w,d_v,d_w,d_v_hat,d_w_hat` (the
+/// estimates are NaN for the PID).
+///
+/// # Errors
+/// The writer's.
+pub fn write_trace_csv<W: std::io::Write>(rows: &[TraceRow], mut out: W) -> std::io::Result<()> {
+    writeln!(out, "t,v_ref,w_ref,v,w,u_v,u_w,d_v,d_w,d_v_hat,d_w_hat")?;
+    for r in rows {
+        writeln!(
+            out,
+            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}",
+            r.t_s,
+            r.reference[0],
+            r.reference[1],
+            r.velocity[0],
+            r.velocity[1],
+            r.u[0],
+            r.u[1],
+            r.d[0],
+            r.d[1],
+            r.d_hat[0],
+            r.d_hat[1]
+        )?;
+    }
+    out.flush()
+}
+
 /// Whether one [`ResoChannel`] with `settings` stabilises the sampled plant
 /// `eta+ = eta + h b u` (the exact ZOH discretisation of `eta' = b u`) with
 /// `b = beta b0`: from a step of the reference, the error must fall below 1 % of the step

@@ -8,12 +8,16 @@
 //! 4. The dynamic controllers (paper Section V): RESO against PID, case 1 (empty) and case 2
 //!    (payload three times the vehicle's mass, f_e = 0.2 M, tau_e = 0.2 I).
 //!
-//! Writes `out/summary.json`, `out/original.csv` and `out/trajectory.csv`.
+//! Writes into `out/`: `report.md` (the tables and the figures), `summary.json`, the figures as
+//! SVG and PNG ([`crate::report::figures`]), and CSV logs of every run.
 
 use super::plan::plan_poses;
 use super::CliError;
-use agv_controllers::dynamics::{run_case, Case, CommandProfile, ExperimentSettings};
-use agv_controllers::hierarchy::{run_hierarchy, Load};
+use crate::report::{self, figures, figures::FigureData};
+use agv_controllers::dynamics::{
+    run_case_traced, write_trace_csv, Case, CommandProfile, ExperimentSettings,
+};
+use agv_controllers::hierarchy::{run_hierarchy_with, HierarchySettings, Load};
 use agv_controllers::scenario::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::solvers::{
     paper_input_set, realtime_fista_settings, TrackingFixture, UnicycleFista20,
@@ -28,12 +32,33 @@ fn internal(e: impl std::fmt::Display) -> CliError {
     CliError::Internal(e.to_string())
 }
 
+fn yes(b: bool) -> String {
+    if b { "yes" } else { "no" }.to_string()
+}
+
+/// Writes `out/name` through `f` with a buffered writer.
+fn write_file(
+    out: &Path,
+    name: &str,
+    f: impl FnOnce(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), CliError> {
+    let path = out.join(name);
+    let file = std::fs::File::create(&path)
+        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
+    f(std::io::BufWriter::new(file))
+        .map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
+}
+
 /// Runs the default scenario, writing into `out`.
 ///
 /// # Errors
 /// [`CliError::Internal`] when a stage fails or `out` cannot be written.
 pub fn run(out: &Path) -> Result<(), CliError> {
     let t_all = Instant::now();
+    std::fs::create_dir_all(out)
+        .map_err(|e| CliError::Input(format!("--out {}: {e}", out.display())))?;
+    // Engine, planning, 6 kinematic runs, 5 hierarchy runs, 2 dynamics cases, figures.
+    let progress = super::progress_bar(15, "engine");
     println!("agv: hierarchical MPC + RESO controller (Li, Ran, Xie), embedded default scenario\n");
 
     // 1. Engine.
@@ -81,7 +106,9 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         rinfo.objective, rti_us
     );
 
+    progress.inc(1);
     // 2. The paper's task on the built-in map.
+    progress.set_message("planning");
     let grid = warehouse::paper_map()
         .inflate(warehouse::PAPER_INFLATION_M)
         .map_err(internal)?;
@@ -102,6 +129,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         planned.min_clearance_m,
         planned.trajectory.duration()
     );
+    progress.inc(1);
 
     // 3. Table I on the kinematic model (commands held at 20 Hz, first-order velocity response,
     //    acceleration limits, localisation noise; errors on the true pose).
@@ -109,6 +137,9 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     let lag = plain.lag_aware();
     let scen = plan_paper(&lag).map_err(internal)?;
     let mut table = Vec::new();
+    let mut md_rows = Vec::new();
+    let mut kept_runs = Vec::new();
+    progress.set_message("Table I");
     println!(
         "Table I (kinematic model, seed {}; position error against the time-indexed reference, m)",
         lag.sim.seed
@@ -121,49 +152,108 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         for scheme in Scheme::ALL {
             let run = run_scheme(&scen, scheme, st).map_err(internal)?;
             let e = run.report.position;
+            let name = format!("{}{label}", scheme.as_str());
             println!(
                 "  {:<44} {:>8.4} {:>8.4} {:>8.4}",
-                format!("{}{label}", scheme.as_str()),
-                e.max,
-                e.mean,
-                e.rmse
+                name, e.max, e.mean, e.rmse
             );
+            md_rows.push(vec![
+                format!("`{name}`"),
+                format!("{:.4}", e.max),
+                format!("{:.4}", e.mean),
+                format!("{:.4}", e.rmse),
+                format!("{:.4}", run.report.cross_track.max),
+                yes(run.report.goals_reached()),
+                yes(run.report.collision_free),
+            ]);
             table.push(json!({"scheme": scheme.as_str(), "controller": if label.is_empty() { "lag_aware" } else { "plain" },
                               "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse, "goals_reached": run.report.goals_reached(),
                               "collision_free": run.report.collision_free}));
+            if label.is_empty() {
+                write_file(out, &format!("{}.csv", scheme.as_str()), |w| {
+                    run.report.write_csv(w)
+                })?;
+                kept_runs.push((scheme, run.report));
+            }
+            progress.inc(1);
         }
     }
+    progress.set_message("hierarchy");
     println!("  full hierarchy (MPC 20 Hz + RESO 100 Hz + eq1 plant 1 kHz; paper's experiment 0 kg 0.071 / 0.019, 60 kg 0.105 / 0.029)");
-    for load in [
-        Load::Payload { mass_kg: 0.0 },
-        Load::Payload { mass_kg: 60.0 },
-        Load::Case2,
-    ] {
-        let r = run_hierarchy(&scen, load, lag.sim.seed).map_err(internal)?;
+    let mut hier_rows = Vec::new();
+    let mut motor_runs = Vec::new();
+    let runs = [
+        (Load::Payload { mass_kg: 0.0 }, false),
+        (Load::Payload { mass_kg: 60.0 }, false),
+        (Load::Case2, false),
+        (Load::Payload { mass_kg: 0.0 }, true),
+        (Load::Payload { mass_kg: 60.0 }, true),
+    ];
+    for (load, motors) in runs {
+        let mut hs = HierarchySettings::with(load, lag.sim.seed);
+        if motors {
+            hs = hs.with_motors();
+        }
+        let r = run_hierarchy_with(&scen, &hs).map_err(internal)?;
         let e = r.position;
+        let drive = if motors {
+            "motor voltages"
+        } else {
+            "wheel torques"
+        };
         println!(
             "  {:<44} {:>8.4} {:>8.4} {:>8.4}",
-            format!("hierarchy, {}", load.name()),
+            format!("hierarchy, {}, {drive}", load.name()),
             e.max,
             e.mean,
             e.rmse
         );
-        table.push(json!({"scheme": "hierarchy", "load": load.name(), "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse,
-                          "goals_reached": r.goals.iter().all(|g| g.reached), "collision_free": r.collision_free}));
+        let key = if motors {
+            format!("{}_motors", load.scheme_key())
+        } else {
+            load.scheme_key()
+        };
+        hier_rows.push(vec![
+            format!("`{key}`"),
+            drive.to_string(),
+            format!("{:.4}", e.max),
+            format!("{:.4}", e.mean),
+            format!("{:.4}", e.rmse),
+            format!(
+                "{:.3} {}",
+                r.max_wheel_input,
+                if motors { "V" } else { "N m" }
+            ),
+            format!("{:.3}", r.max_velocity[0]),
+            yes(r.goals_reached()),
+            yes(r.collision_free),
+        ]);
+        table.push(json!({"scheme": "hierarchy", "load": load.name(), "drive": if motors { "voltage" } else { "torque" },
+                          "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse,
+                          "goals_reached": r.goals_reached(), "collision_free": r.collision_free}));
+        write_file(out, &format!("{key}.csv"), |w| r.write_csv(w))?;
+        if motors {
+            let label = format!("{}kg", load.payload_kg(&hs.params).round() as i64);
+            motor_runs.push((label.replace("kg", " kg"), r));
+        }
+        progress.inc(1);
     }
     println!();
 
     // 4. Dynamics.
+    progress.set_message("RESO vs PID");
     let settings = ExperimentSettings::default();
     let profile = CommandProfile::mpc_like();
     let mut cases = Vec::new();
+    let mut dyn_rows = Vec::new();
+    let mut traces = Vec::new();
     println!("Dynamic control (RMSE of v in m/s, of omega in rad/s)");
     println!(
         "  {:<44} {:>10} {:>10} {:>10} {:>10}",
         "case", "RESO v", "RESO w", "PID v", "PID w"
     );
-    for (n, case) in [(1, Case::One), (2, Case::Two)] {
-        let r = run_case(case, &settings, &profile).map_err(internal)?;
+    for (n, case) in [(1u32, Case::One), (2, Case::Two)] {
+        let (r, tr, tp) = run_case_traced(case, &settings, &profile).map_err(internal)?;
         let name = if n == 1 {
             "1: no payload, no disturbance"
         } else {
@@ -173,22 +263,101 @@ pub fn run(out: &Path) -> Result<(), CliError> {
             "  {:<44} {:>10.5} {:>10.5} {:>10.5} {:>10.5}",
             name, r.reso.v.rmse, r.reso.omega.rmse, r.pid.v.rmse, r.pid.omega.rmse
         );
+        dyn_rows.push(vec![
+            name.to_string(),
+            format!("{:.5}", r.reso.v.rmse),
+            format!("{:.5}", r.reso.omega.rmse),
+            format!("{:.5}", r.pid.v.rmse),
+            format!("{:.5}", r.pid.omega.rmse),
+        ]);
         cases.push(json!({"case": n, "reso": {"v_rmse": r.reso.v.rmse, "omega_rmse": r.reso.omega.rmse, "v_max": r.reso.v.max, "omega_max": r.reso.omega.max},
                           "pid": {"v_rmse": r.pid.v.rmse, "omega_rmse": r.pid.omega.rmse, "v_max": r.pid.v.max, "omega_max": r.pid.omega.max}}));
+        write_file(out, &format!("reso_case{n}.csv"), |w| {
+            write_trace_csv(&tr, w)
+        })?;
+        write_file(out, &format!("pid_case{n}.csv"), |w| {
+            write_trace_csv(&tp, w)
+        })?;
+        traces.push((n, tr, tp));
+        progress.inc(1);
     }
 
-    std::fs::create_dir_all(out)
-        .map_err(|e| CliError::Internal(format!("{}: {e}", out.display())))?;
     let mut orig = String::from("x,y\n");
     for q in &planned.original {
         orig.push_str(&format!("{},{}\n", q[0], q[1]));
     }
     std::fs::write(out.join("original.csv"), orig).map_err(internal)?;
-    let f = std::fs::File::create(out.join("trajectory.csv")).map_err(internal)?;
-    planned
-        .trajectory
-        .write_csv(std::io::BufWriter::new(f))
-        .map_err(internal)?;
+    write_file(out, "trajectory.csv", |w| planned.trajectory.write_csv(w))?;
+
+    // 5. Figures and the report.
+    progress.set_message("figures");
+    let data = FigureData {
+        plan: &scen,
+        map_name: "built-in warehouse map",
+        schemes: &kept_runs,
+        hierarchy: &motor_runs,
+        dynamics: &traces,
+    };
+    let figures = figures::write_all(out, &data).map_err(internal)?;
+    progress.inc(1);
+    let sections = vec![
+        (
+            "Engine".to_string(),
+            format!(
+                "Tracking NMPC (H = 20) on the anchors' problem: J = {:.10} (IPOPT 0.0384907398), {} SQP / {} QP iterations, {:.1} us per solve; one warm real-time iteration {:.1} us.\n",
+                info.objective, info.sqp_iterations, info.qp_iterations, sqp_us, rti_us
+            ),
+        ),
+        (
+            "Planning".to_string(),
+            format!(
+                "The paper's task A -> B -> C on the built-in warehouse map: A* {:.2} m, smoothed {:.2} m ({}), largest deviation from A* {:.3} m, smallest clearance {:.3} m, {:.1} s of driving.\n",
+                planned.original_length_m,
+                planned.smoothed_length_m,
+                planned.status.as_str(),
+                planned.max_deviation_m,
+                planned.min_clearance_m,
+                planned.trajectory.duration()
+            ),
+        ),
+        (
+            "Table I: tracking on the kinematic model".to_string(),
+            format!(
+                "Position error of the true pose against the time-indexed reference (m), seed {}. Commands held at 20 Hz, first-order velocity response (0.1 s), acceleration limits 0.5 m/s^2 and 1 rad/s^2, localisation noise 1 cm and 0.5 degrees. The first three rows use the lag-aware trackers (a lead of one time constant and a pose filter, the same for all three schemes); the last three are the paper's controllers as written. Paper (Stage), MPC + MPC: 0.028 / 0.008 / 0.011.\n\n{}",
+                lag.sim.seed,
+                report::md_table(
+                    &["scheme", "e_max", "e_mean", "e_rmse", "cross-track max", "goals reached", "collision-free"],
+                    &md_rows
+                )
+            ),
+        ),
+        (
+            "The full hierarchy".to_string(),
+            format!(
+                "Tracking MPC at 20 Hz, RESO at 100 Hz, the eq1 plant at 1 kHz, localisation noise 1 cm / 0.5 degrees, errors in m. The paper's experiment: 0 kg 0.071 / 0.019, 60 kg 0.105 / 0.029 (e_max / e_mean). Figs. 12-14 show the motor-voltage runs.\n\n{}",
+                report::md_table(
+                    &["run", "drive", "e_max", "e_mean", "e_rmse", "max wheel input", "max v (m/s)", "goals reached", "collision-free"],
+                    &hier_rows
+                )
+            ),
+        ),
+        (
+            "Dynamic control: RESO against PID".to_string(),
+            format!(
+                "RMSE of v (m/s) and omega (rad/s) on the MPC-like command profile.\n\n{}",
+                report::md_table(&["case", "RESO v", "RESO omega", "PID v", "PID omega"], &dyn_rows)
+            ),
+        ),
+    ];
+    report::write_report(
+        out,
+        "agv: the embedded default scenario",
+        "Written by `cargo run --release` (no arguments). CSV logs beside this file: `mpc_pid.csv`, `astar_mpc.csv`, `mpc_mpc.csv` (kinematic runs), `hierarchy_*.csv` (100 Hz: pose, reference, commands, wheel torques or motor voltages, RESO estimates), `reso_case*.csv` and `pid_case*.csv` (dynamic control), `original.csv` and `trajectory.csv` (the plan).",
+        &sections,
+        &figures,
+    )
+    .map_err(internal)?;
+    progress.finish_and_clear();
     let summary = json!({
         "engine": {"J": info.objective, "sqp_iterations": info.sqp_iterations, "qp_iterations": info.qp_iterations, "sqp_solve_us": sqp_us, "rti_tick_us": rti_us, "rti_J": rinfo.objective},
         "planning": {"status": planned.status.as_str(), "original_length_m": planned.original_length_m, "smoothed_length_m": planned.smoothed_length_m,
@@ -203,8 +372,9 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     )
     .map_err(internal)?;
     println!(
-        "\nWrote {}/summary.json, original.csv, trajectory.csv in {:.1} s",
+        "\nWrote {}/report.md, summary.json, {} figures (SVG and PNG) and the CSV logs in {:.1} s",
         out.display(),
+        figures.len(),
         t_all.elapsed().as_secs_f64()
     );
     Ok(())

@@ -30,7 +30,22 @@ impl CliError {
     }
 }
 
-/// `agv` with no arguments: the embedded default scenario.
-pub fn default_run() -> Result<(), CliError> {
-    default_run::run(std::path::Path::new("out"))
+/// `agv` with no arguments: the embedded default scenario, written into `out`.
+///
+/// # Errors
+/// As [`default_run::run`].
+pub fn default_run(out: &std::path::Path) -> Result<(), CliError> {
+    default_run::run(out)
+}
+
+/// A progress bar of `len` steps on stderr (hidden when stderr is not a terminal).
+pub fn progress_bar(len: u64, first: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} {msg}",
+    ) {
+        bar.set_style(style);
+    }
+    bar.set_message(first.to_string());
+    bar
 }

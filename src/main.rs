@@ -36,6 +36,8 @@ enum Command {
     Dynamics(cmd::dynamics::Args),
     /// Table I: MPC + PID, A* + MPC and MPC + MPC on the kinematic simulator (paper Section V.A).
     Simulate(cmd::simulate::Args),
+    /// Monte-Carlo runs of the hierarchy over payload, disturbance and noise seeds (parallel).
+    Sweep(cmd::sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +61,7 @@ fn main() -> ExitCode {
         Some(Command::Simulate(a)) => cmd::simulate::run(a),
         Some(Command::Plan(a)) => cmd::plan::run(a),
         Some(Command::Smooth(a)) => cmd::smooth::run(a),
+        Some(Command::Sweep(a)) => cmd::sweep::run(a),
         None => cmd::default_run(&cli.out),
     };
     match result {

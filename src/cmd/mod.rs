@@ -8,6 +8,7 @@ pub mod plan;
 pub mod qp;
 pub mod simulate;
 pub mod smooth;
+pub mod sweep;
 
 /// A failure of a subcommand, split by whose fault it is.
 #[derive(Debug, thiserror::Error)]

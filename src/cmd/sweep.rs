@@ -1,0 +1,331 @@
+//! `agv sweep`: Monte-Carlo runs of the full hierarchy over payload, disturbance and noise
+//! seeds, spread over the cores.
+//!
+//! `agv sweep [--payloads 0,30,60,90] [--disturbances 0,0.2] [--seeds 4] [--drive torque|voltage]
+//! [--jobs N] --out DIR` plans the paper's task once, then runs the hierarchy (tracking MPC
+//! 20 Hz, RESO 100 Hz, eq1 plant 1 kHz) for every payload `m`, disturbance fraction `f`
+//! (constant `f_e = f M`, `tau_e = f I` with the loaded `M`, `I`, as the paper's case 2 with
+//! `f = 0.2`) and seed `1..=seeds` (localisation and encoder noise). Runs are independent and
+//! seeded, so the results do not depend on `--jobs` or on the order rayon runs them in.
+//!
+//! Writes `DIR/sweep.csv` (one row per run:
+//! `payload_kg,disturbance,seed,e_max,e_mean,e_rmse,cross_track_max,goals_reached,collision_free,max_wheel_input,fallbacks`),
+//! `DIR/summary.json` (per payload and disturbance over the seeds: `e_max` and `e_mean` as
+//! `{"mean", "max"}`, `goals_reached` as a count) and `DIR/sweep_error_vs_payload.{svg,png}`,
+//! and prints the summary table.
+
+use super::CliError;
+use crate::report::plot::{self, chart, headroom, legend, line, range_of, render, PALETTE};
+use agv_controllers::hierarchy::{run_hierarchy_with, HierarchyReport, HierarchySettings, Load};
+use agv_controllers::scenario::{plan_paper, PlannedScenario, ScenarioSettings};
+use agv_runtime::plant::{Payload, VehicleParams};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde_json::json;
+use std::io::Write as _;
+use std::path::PathBuf;
+
+/// What the RESO drives.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum DriveArg {
+    /// Wheel torques (eq1 as written).
+    Torque,
+    /// Motor voltages through the DC motors, as on the paper's vehicle.
+    Voltage,
+}
+
+/// Monte-Carlo runs of the hierarchy over payload, disturbance and seeds.
+#[derive(clap::Args, Debug)]
+#[command(
+    after_help = "Examples:\n  agv sweep --out out/sweep\n  agv sweep --payloads 0,45,90 --disturbances 0,0.1,0.2 --seeds 8 --drive voltage --out out/sweep"
+)]
+pub struct Args {
+    /// Payload masses (kg), comma-separated, each within 0 ..= 3 times the vehicle's mass.
+    #[arg(long, value_delimiter = ',', default_value = "0,30,60,90", allow_hyphen_values = true)]
+    pub payloads: Vec<f64>,
+    /// Disturbance fractions f (f_e = f M, tau_e = f I), comma-separated, each in 0 ..= 0.5.
+    #[arg(long, value_delimiter = ',', default_value = "0,0.2", allow_hyphen_values = true)]
+    pub disturbances: Vec<f64>,
+    /// Noise seeds per combination (seeds 1..=N), 1 ..= 1000.
+    #[arg(long, default_value_t = 4)]
+    pub seeds: u64,
+    /// What the RESO drives.
+    #[arg(long, value_enum, default_value_t = DriveArg::Torque)]
+    pub drive: DriveArg,
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Output directory.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// One run of the sweep.
+#[derive(Clone, Debug)]
+struct Run {
+    payload_kg: f64,
+    disturbance: f64,
+    seed: u64,
+    report: HierarchyReport,
+}
+
+/// Checks the arguments against the vehicle.
+fn validate(a: &Args, params: &VehicleParams) -> Result<(), CliError> {
+    let m_max = 3.0 * params.mass_kg;
+    if a.payloads.is_empty() || a.disturbances.is_empty() {
+        return Err(CliError::Input(
+            "--payloads and --disturbances need at least one value each".into(),
+        ));
+    }
+    for &m in &a.payloads {
+        if !(m.is_finite() && (0.0..=m_max).contains(&m)) {
+            return Err(CliError::Input(format!(
+                "--payloads {m}: out of range, allowed 0 <= payload <= {m_max} kg (three times the vehicle's mass)"
+            )));
+        }
+    }
+    for &f in &a.disturbances {
+        if !(f.is_finite() && (0.0..=0.5).contains(&f)) {
+            return Err(CliError::Input(format!(
+                "--disturbances {f}: out of range, allowed 0 <= f <= 0.5 (f_e = f M, tau_e = f I)"
+            )));
+        }
+    }
+    if !(1..=1000).contains(&a.seeds) {
+        return Err(CliError::Input(format!(
+            "--seeds {}: out of range, allowed 1 <= seeds <= 1000",
+            a.seeds
+        )));
+    }
+    if a.jobs == Some(0) {
+        return Err(CliError::Input(
+            "--jobs 0: needs at least one thread".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The load of payload `m` with disturbance fraction `f`.
+fn load_of(params: &VehicleParams, m: f64, f: f64) -> Load {
+    let payload = Payload {
+        mass_kg: m,
+        offset_m: [0.0, 0.0],
+    };
+    Load::Custom {
+        mass_kg: m,
+        force_n: f * params.loaded_mass_kg(&payload),
+        torque_nm: f * params.loaded_inertia_kgm2(&payload),
+    }
+}
+
+/// Runs `agv sweep`.
+///
+/// # Errors
+/// [`CliError::Input`] for bad arguments or an unwritable `--out`; [`CliError::Internal`] when
+/// planning or a run fails.
+pub fn run(a: Args) -> Result<(), CliError> {
+    let base = HierarchySettings::default();
+    validate(&a, &base.params)?;
+    std::fs::create_dir_all(&a.out)
+        .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
+    let plan = plan_paper(&ScenarioSettings::default())
+        .map_err(|e| CliError::Internal(format!("planning: {e}")))?;
+    let mut cases = Vec::new();
+    for &m in &a.payloads {
+        for &f in &a.disturbances {
+            for seed in 1..=a.seeds {
+                cases.push((m, f, seed));
+            }
+        }
+    }
+    tracing::info!(runs = cases.len(), "sweep planned");
+    let bar = super::progress_bar(cases.len() as u64, "hierarchy runs");
+    let run_one = |&(m, f, seed): &(f64, f64, u64)| -> Result<Run, CliError> {
+        let mut hs = HierarchySettings {
+            seed,
+            load: load_of(&base.params, m, f),
+            ..base
+        };
+        if let DriveArg::Voltage = a.drive {
+            hs = hs.with_motors();
+        }
+        let report = run_hierarchy_with(&plan, &hs)
+            .map_err(|e| CliError::Internal(format!("payload {m} kg, f {f}, seed {seed}: {e}")))?;
+        tracing::debug!(m, f, seed, e_max = report.position.max, "run done");
+        bar.inc(1);
+        Ok(Run {
+            payload_kg: m,
+            disturbance: f,
+            seed,
+            report,
+        })
+    };
+    let runs: Result<Vec<Run>, CliError> = match a.jobs {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| CliError::Internal(e.to_string()))?
+            .install(|| cases.par_iter().map(run_one).collect()),
+        None => cases.par_iter().map(run_one).collect(),
+    };
+    bar.finish_and_clear();
+    let runs = runs?;
+    write_outputs(&a, &plan, &runs)
+}
+
+/// Per (payload, disturbance): (mean e_max, max e_max, mean e_mean, max e_mean, goals reached,
+/// runs).
+fn summarise(runs: &[Run], m: f64, f: f64) -> (f64, f64, f64, f64, usize, usize) {
+    let sel: Vec<&Run> = runs
+        .iter()
+        .filter(|r| r.payload_kg == m && r.disturbance == f)
+        .collect();
+    let n = sel.len().max(1) as f64;
+    let emax: Vec<f64> = sel.iter().map(|r| r.report.position.max).collect();
+    let emean: Vec<f64> = sel.iter().map(|r| r.report.position.mean).collect();
+    (
+        emax.iter().sum::<f64>() / n,
+        emax.iter().copied().fold(0.0, f64::max),
+        emean.iter().sum::<f64>() / n,
+        emean.iter().copied().fold(0.0, f64::max),
+        sel.iter().filter(|r| r.report.goals_reached()).count(),
+        sel.len(),
+    )
+}
+
+fn write_outputs(a: &Args, _plan: &PlannedScenario, runs: &[Run]) -> Result<(), CliError> {
+    let io = |e: std::io::Error| CliError::Internal(format!("{}: {e}", a.out.display()));
+    let mut csv =
+        std::io::BufWriter::new(std::fs::File::create(a.out.join("sweep.csv")).map_err(io)?);
+    writeln!(csv, "payload_kg,disturbance,seed,e_max,e_mean,e_rmse,cross_track_max,goals_reached,collision_free,max_wheel_input,fallbacks").map_err(io)?;
+    for r in runs {
+        let p = &r.report;
+        writeln!(
+            csv,
+            "{},{},{},{:.6},{:.6},{:.6},{:.6},{},{},{:.4},{}",
+            r.payload_kg,
+            r.disturbance,
+            r.seed,
+            p.position.max,
+            p.position.mean,
+            p.position.rmse,
+            p.cross_track.max,
+            u8::from(p.goals_reached()),
+            u8::from(p.collision_free),
+            p.max_wheel_input,
+            p.fallbacks
+        )
+        .map_err(io)?;
+    }
+    csv.flush().map_err(io)?;
+
+    println!(
+        "Sweep: {} runs of the hierarchy ({} drive), seeds 1..={}; position error (m) over the seeds",
+        runs.len(),
+        match a.drive {
+            DriveArg::Torque => "torque",
+            DriveArg::Voltage => "voltage",
+        },
+        a.seeds
+    );
+    println!(
+        "  {:>10} {:>6} {:>12} {:>11} {:>12} {:>11} {:>7}",
+        "payload kg", "f", "e_max mean", "e_max max", "e_mean mean", "e_mean max", "goals"
+    );
+    let mut groups = Vec::new();
+    for &m in &a.payloads {
+        for &f in &a.disturbances {
+            let (mx, mxx, mn, mnx, ok, n) = summarise(runs, m, f);
+            println!(
+                "  {m:>10.1} {f:>6.2} {mx:>12.4} {mxx:>11.4} {mn:>12.4} {mnx:>11.4} {:>7}",
+                format!("{ok}/{n}")
+            );
+            groups.push(json!({"payload_kg": m, "disturbance": f, "runs": n,
+                "e_max": {"mean": mx, "max": mxx}, "e_mean": {"mean": mn, "max": mnx}, "goals_reached": ok}));
+        }
+    }
+    let summary = json!({"drive": format!("{:?}", a.drive).to_lowercase(), "seeds": a.seeds, "groups": groups,
+        "all_goals_reached": runs.iter().all(|r| r.report.goals_reached()),
+        "all_collision_free": runs.iter().all(|r| r.report.collision_free)});
+    std::fs::write(
+        a.out.join("summary.json"),
+        serde_json::to_string_pretty(&summary).map_err(|e| CliError::Internal(e.to_string()))?,
+    )
+    .map_err(io)?;
+    let plot = || -> Result<(), Box<dyn std::error::Error>> {
+        render!(
+            a.out,
+            "sweep_error_vs_payload",
+            (960, 560),
+            draw_sweep,
+            a,
+            runs
+        );
+        Ok(())
+    };
+    plot().map_err(|e| CliError::Internal(format!("plot: {e}")))?;
+    println!(
+        "Wrote {}/sweep.csv, summary.json, sweep_error_vs_payload.svg and .png",
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn draw_sweep<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    a: &Args,
+    runs: &[Run],
+) -> plot::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let x = range_of(a.payloads.iter().copied(), 0.08);
+    let x_span = x.end - x.start;
+    let y_max = runs
+        .iter()
+        .map(|r| r.report.position.max)
+        .fold(1e-3, f64::max);
+    let mut c = chart(
+        root,
+        "Tracking error of the hierarchy against payload",
+        x,
+        headroom(0.0..1.1 * y_max),
+        "payload (kg)",
+        "position error (m)",
+    )?;
+    for (k, &f) in a.disturbances.iter().enumerate() {
+        let color = PALETTE[(1 + k) % PALETTE.len()];
+        let pts = |pick: fn(&(f64, f64, f64, f64, usize, usize)) -> f64| {
+            a.payloads
+                .iter()
+                .map(|&m| (m, pick(&summarise(runs, m, f))))
+                .collect::<Vec<_>>()
+        };
+        line(
+            &mut c,
+            pts(|s| s.0),
+            color,
+            2,
+            &format!("e_max, mean over seeds, f = {f}"),
+        )?;
+        plot::dashed(
+            &mut c,
+            pts(|s| s.2),
+            color,
+            2,
+            &format!("e_mean, mean over seeds, f = {f}"),
+        )?;
+        // Every run's e_max as a dot, shifted a little per disturbance level so that
+        // coinciding levels stay visible.
+        let dx = 0.01 * (x_span * k as f64);
+        c.draw_series(runs.iter().filter(|r| r.disturbance == f).map(|r| {
+            Circle::new(
+                (r.payload_kg + dx, r.report.position.max),
+                3,
+                color.filled(),
+            )
+        }))?;
+    }
+    legend(&mut c, SeriesLabelPosition::UpperLeft)
+}

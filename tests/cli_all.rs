@@ -1,0 +1,347 @@
+//! Every subcommand of `agv` on small inputs: exit codes, the files each writes, and bad input
+//! (exit code 2 with a message naming the problem).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn agv(args: &[&str]) -> (i32, String, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_agv"))
+        .args(args)
+        .output()
+        .expect("run agv");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("agv-cli-all-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(args: &[&str]) -> String {
+    let (code, out, err) = agv(args);
+    assert_eq!(code, 0, "{args:?}\nstdout: {out}\nstderr: {err}");
+    out
+}
+
+fn assert_files(dir: &Path, names: &[&str]) {
+    for n in names {
+        let p = dir.join(n);
+        let len = std::fs::metadata(&p)
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+            .len();
+        assert!(len > 0, "{} is empty", p.display());
+    }
+}
+
+/// A PNG's width and height, after decoding it and checking that it is not blank: at least
+/// 2 % of its pixels are not white (axes, text, lines).
+fn png_size(p: &Path) -> (u32, u32) {
+    let file = std::fs::File::open(p).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let px = info.color_type.samples();
+    let pixels = &buf[..info.buffer_size()];
+    let inked = pixels
+        .chunks(px)
+        .filter(|c| c.iter().take(3).any(|&b| b < 250))
+        .count();
+    let total = (info.width * info.height) as usize;
+    assert!(
+        inked * 50 > total,
+        "{}: only {inked} of {total} pixels drawn",
+        p.display()
+    );
+    (info.width, info.height)
+}
+
+#[test]
+fn help_of_every_subcommand_has_examples() {
+    for sub in [
+        "plan", "smooth", "simulate", "dynamics", "nmpc", "qp", "sweep",
+    ] {
+        let out = ok(&[sub, "--help"]);
+        assert!(out.contains("Example"), "{sub} --help: {out}");
+    }
+    let out = ok(&["--help"]);
+    for sub in [
+        "plan", "smooth", "simulate", "dynamics", "nmpc", "qp", "sweep",
+    ] {
+        assert!(out.contains(sub), "agv --help lacks {sub}");
+    }
+}
+
+#[test]
+fn default_run_writes_report_figures_and_logs() {
+    let d = tmp("default");
+    let out = ok(&["--out", d.to_str().unwrap()]);
+    for key in ["Table I", "mpc_mpc", "hierarchy", "RESO"] {
+        assert!(out.contains(key), "default run output lacks {key}");
+    }
+    let stems = [
+        "fig03_scenario",
+        "fig04_mpc_path",
+        "fig05_velocity_profile",
+        "fig06_trajectories",
+        "fig07_tracking_errors",
+        "fig08_reso_vs_pid",
+        "fig09_reso_estimates",
+        "fig11_experiment_plan",
+        "fig12_hierarchy_0kg",
+        "fig13_hierarchy_60kg",
+        "fig14_payload_errors",
+    ];
+    let report = std::fs::read_to_string(d.join("report.md")).unwrap();
+    for s in stems {
+        let png = d.join(format!("{s}.png"));
+        let (w, h) = png_size(&png);
+        assert!(w >= 600 && h >= 300, "{s}: {w} x {h}");
+        let svg = std::fs::read_to_string(d.join(format!("{s}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg"), "{s}.svg");
+        // Axis descriptions with units are drawn as text.
+        assert!(
+            svg.contains("(m)") || svg.contains("(s)"),
+            "{s}.svg has no unit labels"
+        );
+        assert!(
+            report.contains(&format!("({s}.png)")),
+            "report.md lacks {s}"
+        );
+    }
+    assert_files(
+        &d,
+        &[
+            "summary.json",
+            "original.csv",
+            "trajectory.csv",
+            "mpc_pid.csv",
+            "astar_mpc.csv",
+            "mpc_mpc.csv",
+            "hierarchy_0kg.csv",
+            "hierarchy_60kg.csv",
+            "hierarchy_case2.csv",
+            "hierarchy_0kg_motors.csv",
+            "reso_case1.csv",
+            "pid_case2.csv",
+        ],
+    );
+    let h = std::fs::read_to_string(d.join("hierarchy_0kg_motors.csv")).unwrap();
+    assert!(h.starts_with("t,x,y,theta,x_ref,y_ref,theta_ref,v_ref,w_ref,v_cmd,w_cmd,v,w,u_right,u_left,torque_right,torque_left,d_v_hat,d_w_hat\n"));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert!(v["table_i"].as_array().unwrap().len() >= 6);
+}
+
+#[test]
+fn sweep_runs_in_parallel_and_writes_its_table_and_plot() {
+    let d = tmp("sweep");
+    let o = d.to_str().unwrap();
+    let out = ok(&[
+        "sweep",
+        "--payloads",
+        "0,60",
+        "--disturbances",
+        "0.2",
+        "--seeds",
+        "1",
+        "--jobs",
+        "2",
+        "--out",
+        o,
+    ]);
+    assert!(out.contains("payload kg"), "{out}");
+    assert_files(
+        &d,
+        &[
+            "sweep.csv",
+            "summary.json",
+            "sweep_error_vs_payload.svg",
+            "sweep_error_vs_payload.png",
+        ],
+    );
+    let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    // One thread gives the same runs.
+    let d1 = tmp("sweep1");
+    ok(&[
+        "sweep",
+        "--payloads",
+        "0,60",
+        "--disturbances",
+        "0.2",
+        "--seeds",
+        "1",
+        "--jobs",
+        "1",
+        "--out",
+        d1.to_str().unwrap(),
+    ]);
+    assert_eq!(csv, std::fs::read_to_string(d1.join("sweep.csv")).unwrap());
+}
+
+#[test]
+fn small_runs_of_the_other_subcommands() {
+    let d = tmp("small");
+    let o = d.to_str().unwrap();
+    let plan = ok(&[
+        "plan", "--map", "builtin", "--start", "1,1,0", "--goal", "4,1.2,0", "--out", o,
+    ]);
+    assert!(plan.contains("\"status\""));
+    assert_files(&d, &["original.csv", "trajectory.csv"]);
+    let path = d.join("path.csv");
+    std::fs::write(&path, "x,y\n0,0\n1,0\n2,0.5\n3,1\n").unwrap();
+    let smoothed = d.join("smoothed.csv");
+    let s = ok(&[
+        "smooth",
+        "--path",
+        path.to_str().unwrap(),
+        "--out",
+        smoothed.to_str().unwrap(),
+    ]);
+    assert!(s.contains("objective_sum"));
+    assert_files(&d, &["smoothed.csv"]);
+    let dy = ok(&["dynamics", "--case", "1"]);
+    assert!(dy.contains("\"reso\""));
+}
+
+/// A 6 m x 6 m map (0.1 m cells) with a closed square wall around its centre.
+fn walled_map(dir: &Path) -> PathBuf {
+    let n = 60usize;
+    let mut pix = vec![254u8; n * n];
+    for i in 20..=40 {
+        for (r, c) in [(20, i), (40, i), (i, 20), (i, 40)] {
+            pix[r * n + c] = 0;
+        }
+    }
+    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
+    pgm.extend_from_slice(&pix);
+    std::fs::write(dir.join("walled.pgm"), pgm).unwrap();
+    let yaml = dir.join("walled.yaml");
+    std::fs::write(
+        &yaml,
+        "image: walled.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    yaml
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_problem() {
+    let d = tmp("bad");
+    let o = d.to_str().unwrap();
+    let walled = walled_map(&d);
+    let w = walled.to_str().unwrap();
+    std::fs::write(
+        d.join("broken.yaml"),
+        "image: [unclosed\nresolution: 0.05\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("short.pgm"),
+        [b"P5\n10 10\n255\n".as_slice(), &[254u8; 50]].concat(),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("short.yaml"),
+        "image: short.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("badhead.pgm"),
+        [b"P5\n10 ten\n255\n".as_slice(), &[254u8; 100]].concat(),
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("badhead.yaml"),
+        "image: badhead.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+    )
+    .unwrap();
+    let broken = d.join("broken.yaml");
+    let short = d.join("short.yaml");
+    let badhead = d.join("badhead.yaml");
+    let plan = |map: &str, start: &str, goal: &str| -> Vec<String> {
+        [
+            "plan", "--map", map, "--start", start, "--goal", goal, "--out", o,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        // A missing file.
+        (
+            plan("/no/such/map.yaml", "1,1,0", "4,1,0"),
+            "/no/such/map.yaml",
+        ),
+        // Malformed YAML.
+        (
+            plan(broken.to_str().unwrap(), "1,1,0", "4,1,0"),
+            "broken.yaml",
+        ),
+        // A truncated PGM (50 of 100 pixels).
+        (
+            plan(short.to_str().unwrap(), "0.2,0.2,0", "0.3,0.3,0"),
+            "short.pgm",
+        ),
+        // A mis-sized PGM header.
+        (
+            plan(badhead.to_str().unwrap(), "0.2,0.2,0", "0.3,0.3,0"),
+            "badhead.pgm",
+        ),
+        // A NaN.
+        (plan("builtin", "1,1,NaN", "4,1.2,0"), "finite"),
+        // A start inside a wall.
+        (plan(w, "2.0,3.0,0", "1,1,0"), "obstacle"),
+        // An unreachable goal: the centre of the walled square.
+        (plan(w, "1,1,0", "3,3,0"), "unreachable"),
+        // Limits that allow no motion.
+        (
+            [
+                plan("builtin", "1,1,0", "4,1.2,0"),
+                vec!["--vc".into(), "0".into()],
+            ]
+            .concat(),
+            "--vc",
+        ),
+        // Sweep ranges.
+        (
+            ["sweep", "--payloads", "-1", "--out", o]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            "--payloads -1",
+        ),
+        (
+            ["sweep", "--seeds", "0", "--out", o]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            "--seeds 0",
+        ),
+        (
+            ["sweep", "--disturbances", "inf", "--out", o]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            "--disturbances inf",
+        ),
+    ];
+    for (args, needle) in cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, out, err) = agv(&a);
+        assert_eq!(code, 2, "{a:?}\nstdout: {out}\nstderr: {err}");
+        assert!(
+            err.to_lowercase().contains(&needle.to_lowercase()),
+            "{a:?}: the message should name `{needle}`: {err}"
+        );
+        assert!(!err.contains("panicked"), "{a:?}: {err}");
+    }
+}

@@ -171,7 +171,7 @@ fn driven_path_is_collision_free() {
 #[test]
 fn goals_are_reached_with_set_headings() {
     let r = report(&table().lag_aware, Scheme::MpcMpc);
-    let p = table().plan.poses;
+    let p = &table().plan.poses;
     assert_eq!(r.goals.len(), 2);
     for (g, want) in r.goals.iter().zip([p[1], p[2]]) {
         assert_eq!(g.goal, want);

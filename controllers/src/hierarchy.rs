@@ -461,7 +461,7 @@ pub struct HierarchyReport {
     pub position: ErrorStats,
     /// Cross-track error (m), as [`cross_track_error`].
     pub cross_track: ErrorStats,
-    /// Goals B and C.
+    /// Every pose of the plan after the first as a goal (B and C for the paper's task).
     pub goals: Vec<GoalCheck>,
     /// High-level ticks run.
     pub ticks: usize,
@@ -572,8 +572,9 @@ pub fn run_hierarchy(
 }
 
 /// Runs the hierarchy on `plan.mpc_reference` from its first pose, at rest, until its end plus
-/// the settle time; checks goals B and C (B over the time the reference stands there, C at the
-/// end) and the driven path against `plan.footprint`.
+/// the settle time; checks every pose of `plan.poses` after the first as a goal (each
+/// intermediate one, B for the paper's task, over the time the reference stands there, the last,
+/// C, at the end) and the driven path against `plan.footprint`.
 ///
 /// # Errors
 /// [`HierarchyError`] for bad settings.
@@ -586,7 +587,7 @@ pub fn run_hierarchy_with(
 ) -> Result<HierarchyReport, HierarchyError> {
     let tr = &plan.mpc_reference;
     let mut h = Hierarchy::new(tr, settings)?;
-    let goals: [Pose; 2] = [plan.poses[1], plan.poses[2]];
+    let goals: &[Pose] = plan.poses.get(1..).unwrap_or(&[]);
     let t0 = tr.first().t;
     let t_end = tr.last().t + settings.settle_s;
     let ticks = ((t_end - t0) / HIGH_TICK_S).ceil().max(1.0) as usize;
@@ -594,7 +595,8 @@ pub fn run_hierarchy_with(
     let mut pos_err = Vec::with_capacity(n);
     let mut cross = Vec::with_capacity(n);
     let mut driven: Vec<[f64; 2]> = Vec::with_capacity(n);
-    // Goal windows: B while the reference stands at it (plus a tick), C at the end.
+    // Goal windows: each intermediate goal (B) while the reference stands at it (plus a tick),
+    // the last (C) at the end.
     let windows: Vec<(f64, f64)> = goals
         .iter()
         .enumerate()
@@ -613,9 +615,9 @@ pub fn run_hierarchy_with(
             }
         })
         .collect();
-    let mut best = [(f64::INFINITY, f64::INFINITY, f64::INFINITY); 2];
+    let mut best = vec![(f64::INFINITY, f64::INFINITY, f64::INFINITY); goals.len()];
     let (tol_p, tol_h) = (settings.goal_tolerance_m, settings.goal_tolerance_rad);
-    let mut score = |tm: f64, p: &[f64; 3], best: &mut [(f64, f64, f64); 2]| {
+    let mut score = |tm: f64, p: &[f64; 3], best: &mut [(f64, f64, f64)]| {
         let r = tr.sample_at(tm);
         pos_err.push((p[0] - r.x).hypot(p[1] - r.y));
         cross.push(cross_track_error(tr, [p[0], p[1]], tr.index_at(tm), r.s));

@@ -28,7 +28,7 @@ use crate::astar;
 use crate::baselines::{constant_speed_trajectory, PidTracker, PidTrackingSettings, RawLeg};
 use crate::kinematic::VelocityResponse;
 use crate::kinematic::{simulate, RunReport, SimError, SimSettings};
-use crate::map::{InflatedGrid, MapError, Pose};
+use crate::map::{InflatedGrid, MapError, OccupancyGrid, Pose};
 use crate::smoothing::{
     smooth_free, smooth_on_map, SmoothStatus, SmoothingError, SmoothingSettings,
 };
@@ -169,6 +169,12 @@ pub enum ScenarioError {
     /// The simulator.
     #[error("simulator: {0}")]
     Sim(#[from] SimError),
+    /// Fewer than two poses: a scenario needs a start and at least one goal.
+    #[error("a scenario needs at least 2 poses (a start and a goal), found {found}")]
+    TooFewPoses {
+        /// Poses given.
+        found: usize,
+    },
 }
 
 /// Which smoothing a leg's path came from.
@@ -202,11 +208,11 @@ pub struct PlannedScenario {
     pub footprint: InflatedGrid,
     /// Per leg, which smoothing produced its path.
     pub smoothing: Vec<LegSmoothing>,
-    /// The task's poses A, B, C.
-    pub poses: [Pose; 3],
+    /// The task's poses: the start, then the goals in order (A, B, C for the paper's task).
+    pub poses: Vec<Pose>,
     /// The raw A* legs.
     pub legs: Vec<RawLeg>,
-    /// The smoothed states of both legs.
+    /// The smoothed states of all legs.
     pub smoothed: Vec<[f64; 3]>,
     /// How the smoothing that was used ended, on the worst leg.
     pub smoothing_status: SmoothStatus,
@@ -275,18 +281,39 @@ pub fn end_at_goal(mut states: Vec<[f64; 3]>, goal: [f64; 2]) -> Vec<[f64; 3]> {
     states
 }
 
-/// Plans the paper's scenario on [`warehouse::paper_map`] with [`warehouse::paper_poses`].
+/// Plans the paper's scenario on [`warehouse::paper_map`] with [`warehouse::paper_poses`]:
+/// [`plan_scenario`] with A, B, C.
 ///
 /// # Errors
 /// [`ScenarioError`] from any planning stage.
 pub fn plan_paper(settings: &ScenarioSettings) -> Result<PlannedScenario, ScenarioError> {
-    let t0 = std::time::Instant::now();
     let map = warehouse::paper_map();
+    plan_scenario(&map, &warehouse::paper_poses().as_array(), settings)
+}
+
+/// Plans a scenario on `map` through `poses` (start, intermediate goals..., final goal): one
+/// leg between each two consecutive poses, each planned as described in the
+/// [module docs](self) (A* on the map inflated by [`ScenarioSettings::inflation_m`], Algorithm 1
+/// with corridors or the checked corridor-free fallback, the leg ended at its goal), the legs
+/// joined and velocity-planned; plus the constant-speed A* reference of scheme (b).
+///
+/// # Errors
+/// [`ScenarioError::TooFewPoses`] for fewer than 2 poses; [`ScenarioError::Plan`] (with the leg)
+/// when a start or goal is outside the map, in an obstacle (or within the inflation radius) or
+/// unreachable; otherwise [`ScenarioError`] from any planning stage.
+pub fn plan_scenario(
+    map: &OccupancyGrid,
+    poses: &[Pose],
+    settings: &ScenarioSettings,
+) -> Result<PlannedScenario, ScenarioError> {
+    let t0 = std::time::Instant::now();
+    if poses.len() < 2 {
+        return Err(ScenarioError::TooFewPoses { found: poses.len() });
+    }
     let grid = map.inflate(settings.inflation_m)?;
     let footprint = map.inflate(settings.footprint_radius_m)?;
     let mut which = Vec::new();
-    let p = warehouse::paper_poses();
-    let poses = [p.a, p.b, p.c];
+    let poses = poses.to_vec();
     let mut legs = Vec::new();
     let mut all_poses = Vec::new();
     let mut smoothed = Vec::new();
@@ -352,8 +379,8 @@ pub fn plan_paper(settings: &ScenarioSettings) -> Result<PlannedScenario, Scenar
 pub struct SchemeRun {
     /// Which scheme.
     pub scheme: Scheme,
-    /// The simulator's report (goals B and C checked; the driven path against the footprint
-    /// grid).
+    /// The simulator's report (every pose after the first checked as a goal, B and C for the
+    /// paper's task; the driven path against the footprint grid).
     pub report: RunReport,
     /// Controller wall time per tick: mean and largest (us). Not deterministic.
     pub tick_time_us: (f64, f64),
@@ -399,10 +426,10 @@ fn run_timed<T: crate::tracking::Tracker>(
         max: 0.0,
         n: 0,
     };
-    let goals = [plan.poses[1], plan.poses[2]];
+    let goals = plan.poses.get(1..).unwrap_or(&[]);
     let report = simulate(
         &mut timed,
-        &goals,
+        goals,
         Some(&plan.footprint),
         &settings.limits,
         &settings.sim,

@@ -14,6 +14,7 @@ pub mod kinematic;
 pub mod map;
 pub mod pid;
 pub mod scenario;
+pub mod scenario_file;
 pub mod smoothing;
 pub mod solvers;
 pub mod tracking;

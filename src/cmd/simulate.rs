@@ -1,7 +1,9 @@
 //! `agv simulate`: Table I (`tab:tracking_error`) on the kinematic simulator.
 //!
-//! `agv simulate [--scenario paper] [--seed N] [--timing uniform|waypoints] --out DIR` plans the
-//! paper's scenario (A to B, back to C, on the built-in warehouse map), runs the three schemes
+//! `agv simulate [--scenario paper|FILE.toml] [--seed N] [--timing uniform|waypoints] --out DIR`
+//! plans the paper's scenario (A to B, back to C, on the built-in warehouse map) or that of a
+//! scenario file ([`agv_controllers::scenario_file`]: a built-in or ROS map, waypoints, vehicle,
+//! limits, load, noise, seed; `--seed` overrides the file's), runs the three schemes
 //! (MPC + PID, A* + MPC, MPC + MPC) on the same kinematic simulator (20 Hz held commands,
 //! first-order velocity lag 0.1 s, rate limits 0.5 m/s^2 and 1 rad/s^2, seeded localisation
 //! noise 1 cm / 0.5 degrees), writes `DIR/<scheme>.csv` logs and `DIR/<scheme>_reference.csv`
@@ -18,14 +20,19 @@
 //!                          "tick_time_us": {"mean", "max"}}, "astar_mpc": ..., "mpc_mpc": ...},
 //!  "plain": {"mpc_pid": ..., "astar_mpc": ..., "mpc_mpc": ...}}
 //! ```
+//!
+//! `schemes` also holds the hierarchy runs (MPC, RESO, the `eq1` plant), keyed by
+//! [`Load::scheme_key`]: `hierarchy_0kg`, `hierarchy_60kg` and `hierarchy_case2` for `paper`,
+//! the file's load for a scenario file. A start or goal outside the map, in an obstacle or
+//! unreachable is bad input (exit code 2).
 
 use super::CliError;
-use agv_controllers::hierarchy::{run_hierarchy, Load};
-use agv_controllers::kinematic::SimSettings;
-use agv_controllers::scenario::{plan_paper, run_scheme, ScenarioSettings, Scheme};
+use agv_controllers::hierarchy::{run_hierarchy_with, HierarchySettings, Load};
+use agv_controllers::scenario::{plan_scenario, run_scheme, ScenarioError, ScenarioSettings, Scheme};
+use agv_controllers::scenario_file::{MapSource, Scenario};
 use agv_controllers::tracking::{StepTiming, TrackingSettings};
 use serde_json::{json, Value};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Prediction step timing of the tracking MPC.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -38,14 +45,17 @@ pub enum TimingArg {
 
 /// Run the paper's Table I comparison on the kinematic simulator.
 #[derive(clap::Args, Debug)]
-#[command(after_help = "Example:\n  agv simulate --scenario paper --seed 1 --out out/sim")]
+#[command(
+    after_help = "Examples:\n  agv simulate --scenario paper --seed 1 --out out/sim\n  agv simulate --scenario scenarios/tour.toml --out out/tour"
+)]
 pub struct Args {
-    /// Scenario: `paper` (Fig. 3 on the built-in warehouse map).
+    /// Scenario: `paper` (Fig. 3 on the built-in warehouse map) or a TOML scenario file
+    /// (see scenarios/default.toml).
     #[arg(long, default_value = "paper")]
     pub scenario: String,
-    /// Seed of the localisation noise.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
+    /// Seed of the noise; overrides a scenario file's `seed` (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Prediction step timing of the tracking MPC.
     #[arg(long, value_enum, default_value_t = TimingArg::Uniform)]
     pub timing: TimingArg,
@@ -58,38 +68,67 @@ fn stats(s: &agv_controllers::kinematic::ErrorStats) -> Value {
     json!({ "e_max": s.max, "e_mean": s.mean, "e_rmse": s.rmse })
 }
 
+/// A planning failure: bad input when a pose is outside the map, in an obstacle or unreachable
+/// (or there are too few, or the map cannot be inflated), internal otherwise.
+fn planning_error(e: ScenarioError) -> CliError {
+    match e {
+        ScenarioError::Plan { .. } | ScenarioError::TooFewPoses { .. } | ScenarioError::Map(_) => {
+            CliError::Input(format!("planning: {e}"))
+        }
+        _ => CliError::Internal(e.to_string()),
+    }
+}
+
+/// The scenario named by `--scenario` and the loads of its hierarchy runs.
+fn scenario_of(name: &str) -> Result<(Scenario, Vec<Load>), CliError> {
+    if name == "paper" {
+        // The paper's scenario: the hierarchy with no payload, 60 kg, and case 2.
+        let loads = vec![
+            Load::Payload { mass_kg: 0.0 },
+            Load::Payload { mass_kg: 60.0 },
+            Load::Case2,
+        ];
+        return Ok((Scenario::paper(), loads));
+    }
+    let path = Path::new(name);
+    if !(name.ends_with(".toml") || path.is_file()) {
+        return Err(CliError::Input(format!(
+            "--scenario {name}: unknown (known: paper, or a .toml scenario file)"
+        )));
+    }
+    let s = Scenario::load(path).map_err(|e| CliError::Input(format!("--scenario {name}: {e}")))?;
+    let loads = vec![s.hierarchy.load];
+    Ok((s, loads))
+}
+
 /// Runs `agv simulate`.
 ///
 /// # Errors
-/// [`CliError::Input`] for an unknown scenario or an unwritable output directory;
-/// [`CliError::Internal`] when planning or simulation fails.
+/// [`CliError::Input`] for an unknown scenario, a bad scenario file, a start or goal outside
+/// the map, in an obstacle or unreachable, or an unwritable output directory;
+/// [`CliError::Internal`] when planning or simulation fails otherwise.
 pub fn run(a: Args) -> Result<(), CliError> {
-    if a.scenario != "paper" {
-        return Err(CliError::Input(format!(
-            "--scenario {}: unknown (known: paper)",
-            a.scenario
-        )));
-    }
+    let (scenario, loads) = scenario_of(&a.scenario)?;
+    let scenario = match a.seed {
+        Some(seed) => scenario.with_seed(seed),
+        None => scenario,
+    };
+    let seed = scenario.seed();
     let timing = match a.timing {
         TimingArg::Uniform => StepTiming::Uniform,
         TimingArg::Waypoints => StepTiming::Waypoints,
     };
-    let plain = ScenarioSettings::plain();
     let plain = ScenarioSettings {
-        sim: SimSettings {
-            seed: a.seed,
-            ..plain.sim
-        },
         tracking: TrackingSettings {
             timing,
-            ..plain.tracking
+            ..scenario.kinematic.tracking
         },
-        ..plain
+        ..scenario.kinematic
     };
     let settings = plain.lag_aware();
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
-    let plan = plan_paper(&settings).map_err(|e| CliError::Internal(e.to_string()))?;
+    let plan = plan_scenario(&scenario.map, &scenario.poses, &settings).map_err(planning_error)?;
     let write = |name: String,
                  f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>|
      -> Result<(), CliError> {
@@ -146,14 +185,14 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let plain_schemes = groups.pop().expect("two groups");
     let mut schemes = groups.pop().expect("two groups");
     // The full hierarchy (tracking MPC at 20 Hz, RESO at 100 Hz, the eq1 plant at 1 kHz), named
-    // by payload: hierarchy_0kg, hierarchy_60kg, and hierarchy_case2 (3 M0 payload, f_e, tau_e).
-    for load in [
-        Load::Payload { mass_kg: 0.0 },
-        Load::Payload { mass_kg: 60.0 },
-        Load::Case2,
-    ] {
-        let r =
-            run_hierarchy(&plan, load, a.seed).map_err(|e| CliError::Internal(e.to_string()))?;
+    // by load: for `paper` hierarchy_0kg, hierarchy_60kg, and hierarchy_case2 (3 M0 payload,
+    // f_e, tau_e); for a file its load's key.
+    for load in loads {
+        let hs = HierarchySettings {
+            load,
+            ..scenario.hierarchy
+        };
+        let r = run_hierarchy_with(&plan, &hs).map_err(|e| CliError::Internal(e.to_string()))?;
         let name = load.scheme_key();
         let mut entry = stats(&r.position);
         if let Value::Object(o) = &mut entry {
@@ -172,8 +211,12 @@ pub fn run(a: Args) -> Result<(), CliError> {
         }
     }
     let out = json!({
-        "scenario": "paper",
-        "seed": a.seed,
+        "scenario": scenario.name,
+        "map": match &scenario.map_source {
+            MapSource::Builtin(_) => "builtin:paper".to_string(),
+            MapSource::File(p) => p.display().to_string(),
+        },
+        "seed": seed,
         "timing": format!("{timing:?}").to_lowercase(),
         "planning": {
             "smoothing_status": plan.smoothing_status.as_str(),

@@ -773,7 +773,10 @@ fn classify(text: &str, e: &toml::de::Error) -> ScenarioFileError {
     let loc = locate(text, at);
     if let Some(rest) = msg.strip_prefix("unknown field `") {
         let field = rest.split('`').next().unwrap_or("");
-        let key = if loc.key.is_empty() || loc.is_header {
+        // On a header line the unknown key is the table itself (`[gripper]`).
+        let key = if loc.is_header {
+            loc.table
+        } else if loc.key.is_empty() {
             join(&loc.table, field)
         } else {
             loc.key
@@ -786,8 +789,14 @@ fn classify(text: &str, e: &toml::de::Error) -> ScenarioFileError {
     }
     if let Some(rest) = msg.strip_prefix("missing field `") {
         let field = rest.split('`').next().unwrap_or("");
+        // The span is that of the table lacking the key: empty for the document itself.
+        let top = e.span().is_none_or(|s| s.is_empty());
         return ScenarioFileError::MissingKey {
-            key: join(&loc.table, field),
+            key: if top {
+                field.to_string()
+            } else {
+                join(&loc.table, field)
+            },
         };
     }
     if ["invalid type", "invalid value", "unknown variant", "invalid length"]

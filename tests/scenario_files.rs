@@ -98,7 +98,13 @@ fn every_shipped_file_parses() {
     assert_eq!(load("heavy_payload.toml"), Load::Payload { mass_kg: 60.0 });
     assert_eq!(load("heavy_payload.toml").scheme_key(), "hierarchy_60kg");
     assert_eq!(load("case2.toml"), Load::Case2);
-    assert!(Scenario::load(scenarios().join("tour.toml")).unwrap().poses.len() >= 5);
+    assert!(
+        Scenario::load(scenarios().join("tour.toml"))
+            .unwrap()
+            .poses
+            .len()
+            >= 5
+    );
 }
 
 #[test]
@@ -108,7 +114,10 @@ fn default_file_is_the_builtin_scenario() {
     assert_eq!(s.kinematic, paper.kinematic);
     assert_eq!(s.hierarchy, paper.hierarchy);
     assert_eq!(s.poses, paper.poses);
-    assert_eq!(s.map_source, MapSource::Builtin(agv_controllers::scenario_file::BuiltinMap::Paper));
+    assert_eq!(
+        s.map_source,
+        MapSource::Builtin(agv_controllers::scenario_file::BuiltinMap::Paper)
+    );
     assert_eq!(s, paper);
     // The file's every key is the default: the minimal file resolves to the same settings.
     let min = resolve("").unwrap();
@@ -124,7 +133,10 @@ fn unknown_keys_are_rejected_by_name() {
     let e = error_of_top("speed = 1\n");
     assert!(e.starts_with("speed: unknown key"), "{e}");
     let e = error_of("\n[vehicle.motor]\nresistance = 1\n");
-    assert!(e.starts_with("vehicle.motor.resistance: unknown key"), "{e}");
+    assert!(
+        e.starts_with("vehicle.motor.resistance: unknown key"),
+        "{e}"
+    );
     let e = error_of("\n[[waypoints]]\nx = 1\ny = 2\nphi = 0\n");
     assert!(e.starts_with("waypoints[2].phi: unknown key"), "{e}");
     let e = error_of("\n[gripper]\nforce = 1\n");
@@ -134,7 +146,10 @@ fn unknown_keys_are_rejected_by_name() {
 #[test]
 fn wrong_types_are_rejected_by_name_and_value() {
     let e = error_of("\n[load]\npayload_kg = \"heavy\"\n");
-    assert!(e.starts_with("load.payload_kg = \"heavy\": wrong type"), "{e}");
+    assert!(
+        e.starts_with("load.payload_kg = \"heavy\": wrong type"),
+        "{e}"
+    );
     let e = error_of("\n[controller]\nactuation = \"hydraulic\"\n");
     assert!(
         e.starts_with("controller.actuation = \"hydraulic\"") && e.contains("voltage"),
@@ -149,7 +164,10 @@ fn wrong_types_are_rejected_by_name_and_value() {
     let e = ScenarioFile::parse(&format!("{MIN}\n[[waypoints]]\ny = 1\n")).unwrap_err();
     assert_eq!(e.to_string(), "waypoints[2].x: missing");
     let e = ScenarioFile::parse("[map\nbuiltin = 1").unwrap_err();
-    assert!(matches!(e, ScenarioFileError::Syntax { line: 1, .. }), "{e}");
+    assert!(
+        matches!(e, ScenarioFileError::Syntax { line: 1, .. }),
+        "{e}"
+    );
 }
 
 #[test]
@@ -169,38 +187,67 @@ fn out_of_range_values_name_key_value_and_range() {
     let e = error_of("\n[load]\ncase = 3\n");
     assert!(e.starts_with("load.case = 3: out of range"), "{e}");
     let e = error_of("\n[load]\ncase = 2\npayload_kg = 10\n");
-    assert!(e.starts_with("load.payload_kg: give either load.case"), "{e}");
+    assert!(
+        e.starts_with("load.payload_kg: give either load.case"),
+        "{e}"
+    );
     let e = error_of("\n[noise]\nheading_rad = 0.01\nheading_deg = 0.5\n");
     assert!(e.starts_with("noise.heading_deg: give either"), "{e}");
     let e = error_of("\n[vehicle]\nwheel_radius_m = 0\n");
-    assert!(e.starts_with("vehicle.wheel_radius_m = 0: out of range, allowed 0 < wheel_radius_m"), "{e}");
-    let e = ScenarioFile::parse("[map]\ninflation_radius = 0.4\n[[waypoints]]\nx = 1\ny = 1\n[[waypoints]]\nx = 2\ny = 1\n")
-        .unwrap()
-        .resolve(Path::new("."))
-        .unwrap_err();
+    assert!(
+        e.starts_with("vehicle.wheel_radius_m = 0: out of range, allowed 0 < wheel_radius_m"),
+        "{e}"
+    );
+    let e = ScenarioFile::parse(
+        "[map]\ninflation_radius = 0.4\n[[waypoints]]\nx = 1\ny = 1\n[[waypoints]]\nx = 2\ny = 1\n",
+    )
+    .unwrap()
+    .resolve(Path::new("."))
+    .unwrap_err();
     assert_eq!(e.to_string(), "map.builtin or map.file: missing");
     let e = ScenarioFile::parse("[map]\nbuiltin = \"paper\"\nfile = \"m.yaml\"\n[[waypoints]]\nx = 1\ny = 1\n[[waypoints]]\nx = 2\ny = 1\n")
         .unwrap()
         .resolve(Path::new("."))
         .unwrap_err();
-    assert!(e.to_string().starts_with("map.file: give either map.builtin or map.file"), "{e}");
+    assert!(
+        e.to_string()
+            .starts_with("map.file: give either map.builtin or map.file"),
+        "{e}"
+    );
     let e = ScenarioFile::parse("[map]\nbuiltin = \"paper\"\n[[waypoints]]\nx = 1\ny = 1\n")
         .unwrap()
         .resolve(Path::new("."))
         .unwrap_err();
-    assert!(matches!(e, ScenarioFileError::TooFewWaypoints { found: 1 }), "{e}");
+    assert!(
+        matches!(e, ScenarioFileError::TooFewWaypoints { found: 1 }),
+        "{e}"
+    );
 }
 
 #[test]
 fn nan_and_infinities_are_rejected() {
     let e = error_of("\n[noise]\nposition_m = nan\n");
-    assert!(e.starts_with("noise.position_m = NaN: not a finite number, allowed 0 <= position_m <= 0.5"), "{e}");
+    assert!(
+        e.starts_with(
+            "noise.position_m = NaN: not a finite number, allowed 0 <= position_m <= 0.5"
+        ),
+        "{e}"
+    );
     let e = error_of("\n[limits]\nmax_angular_vel = inf\n");
-    assert!(e.starts_with("limits.max_angular_vel = inf: not a finite number"), "{e}");
+    assert!(
+        e.starts_with("limits.max_angular_vel = inf: not a finite number"),
+        "{e}"
+    );
     let e = error_of("\n[load]\nforce_n = -inf\n");
-    assert!(e.starts_with("load.force_n = -inf: not a finite number"), "{e}");
+    assert!(
+        e.starts_with("load.force_n = -inf: not a finite number"),
+        "{e}"
+    );
     let e = error_of("\n[[waypoints]]\nx = nan\ny = 1\n");
-    assert!(e.starts_with("waypoints[2].x = NaN: not a finite number"), "{e}");
+    assert!(
+        e.starts_with("waypoints[2].x = NaN: not a finite number"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -212,11 +259,20 @@ fn limits_that_allow_no_motion_are_rejected() {
     );
     assert!(e.contains("0 allows no motion"), "{e}");
     let e = error_of("\n[limits]\nmax_angular_vel = 0.0\n");
-    assert!(e.starts_with("limits.max_angular_vel = 0: out of range"), "{e}");
+    assert!(
+        e.starts_with("limits.max_angular_vel = 0: out of range"),
+        "{e}"
+    );
     let e = error_of("\n[limits]\ndiamond_v_lim = 0\n");
-    assert!(e.starts_with("limits.diamond_v_lim = 0: out of range"), "{e}");
+    assert!(
+        e.starts_with("limits.diamond_v_lim = 0: out of range"),
+        "{e}"
+    );
     let e = error_of("\n[limits]\nmax_linear_vel = -0.4\n");
-    assert!(e.starts_with("limits.max_linear_vel = -0.4: out of range"), "{e}");
+    assert!(
+        e.starts_with("limits.max_linear_vel = -0.4: out of range"),
+        "{e}"
+    );
 }
 
 /// Runs `agv simulate --scenario FILE` on `text` written to a temp dir; returns the exit code
@@ -236,7 +292,10 @@ fn simulate_file(tag: &str, text: &str, extra_files: &[(&str, &[u8])]) -> (Optio
         .output()
         .unwrap();
     std::fs::remove_dir_all(&dir).ok();
-    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -245,13 +304,17 @@ fn start_in_a_wall_is_bad_input() {
     let text = "[map]\nbuiltin = \"paper\"\n[[waypoints]]\nx = 0.05\ny = 0.05\n[[waypoints]]\nx = 17.0\ny = 5.8\n";
     let (code, err) = simulate_file("wall", text, &[]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("start (0.05, 0.05) is in an obstacle"), "{err}");
+    assert!(
+        err.contains("start (0.05, 0.05) is in an obstacle"),
+        "{err}"
+    );
     // A goal in a shelf, and outside the map, likewise.
     let text = "[map]\nbuiltin = \"paper\"\n[[waypoints]]\nx = 1\ny = 1\n[[waypoints]]\nx = 7.0\ny = 2.2\n";
     let (code, err) = simulate_file("shelf", text, &[]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("goal (7, 2.2) is in an obstacle"), "{err}");
-    let text = "[map]\nbuiltin = \"paper\"\n[[waypoints]]\nx = 1\ny = 1\n[[waypoints]]\nx = 30\ny = 1\n";
+    let text =
+        "[map]\nbuiltin = \"paper\"\n[[waypoints]]\nx = 1\ny = 1\n[[waypoints]]\nx = 30\ny = 1\n";
     let (code, err) = simulate_file("outside", text, &[]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("outside the map"), "{err}");
@@ -282,12 +345,21 @@ fn unreachable_goal_is_bad_input() {
     let text = "[map]\nfile = \"nowhere.yaml\"\n[[waypoints]]\nx = 2\ny = 2.5\n[[waypoints]]\nx = 8\ny = 2.5\n";
     let (code, err) = simulate_file("nomap", text, &[]);
     assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("map.file") && err.contains("nowhere.yaml"), "{err}");
+    assert!(
+        err.contains("map.file") && err.contains("nowhere.yaml"),
+        "{err}"
+    );
     let (code, err) = simulate_file("badkey", &format!("{MIN}\n[load]\npayload = 3\n"), &[]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("load.payload: unknown key"), "{err}");
     let out = agv()
-        .args(["simulate", "--scenario", "/nonexistent/x.toml", "--out", "/tmp/agv-never"])
+        .args([
+            "simulate",
+            "--scenario",
+            "/nonexistent/x.toml",
+            "--out",
+            "/tmp/agv-never",
+        ])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
@@ -306,7 +378,11 @@ fn ros_warehouse_runs_to_its_goals_collision_free() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["scenario"], "ros_warehouse");
     assert_eq!(v["seed"], 3, "--seed overrides the file's");

@@ -1,6 +1,8 @@
 //! The paper's simulation scenario (Fig. 3, `Fig_sim_scenario`; Section V.A, Table I) on the
 //! kinematic simulator: A to B, then back to C with set headings, on the project's own
-//! warehouse map ([`crate::warehouse`]).
+//! warehouse map ([`crate::warehouse`]) ([`plan_paper`]), or any map and two or more poses
+//! ([`plan_scenario`]; scenario files: [`crate::scenario_file`]). Every pose after the first is
+//! a goal: the intermediate ones checked while the reference stands at them, the last at the end.
 //!
 //! Planning, per leg: A* on the map inflated by [`PAPER_INFLATION_M`], then Algorithm 1 with
 //! corridors ([`smooth_on_map`], default settings, `v_c` = 0.4). Where that keeps the original

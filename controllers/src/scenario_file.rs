@@ -497,8 +497,16 @@ impl ScenarioFile {
         let m = &v.motor;
         let params = VehicleParams {
             mass_kg: big(1000.0).get("vehicle.mass_kg", v.mass_kg, d.mass_kg)?,
-            inertia_kgm2: big(1000.0).get("vehicle.inertia_kgm2", v.inertia_kgm2, d.inertia_kgm2)?,
-            deck_length_m: big(5.0).get("vehicle.deck_length_m", v.deck_length_m, d.deck_length_m)?,
+            inertia_kgm2: big(1000.0).get(
+                "vehicle.inertia_kgm2",
+                v.inertia_kgm2,
+                d.inertia_kgm2,
+            )?,
+            deck_length_m: big(5.0).get(
+                "vehicle.deck_length_m",
+                v.deck_length_m,
+                d.deck_length_m,
+            )?,
             deck_width_m: big(5.0).get("vehicle.deck_width_m", v.deck_width_m, d.deck_width_m)?,
             wheel_radius_m: big(1.0).get(
                 "vehicle.wheel_radius_m",
@@ -558,9 +566,11 @@ impl ScenarioFile {
                 .note("vehicle.wheel_speed_max_mps / vehicle.half_track_m; 0 allows no turning")
                 .get("limits.max_angular_vel", l.max_angular_vel, dl.w_max)?,
             k_vw: Range::closed(0.0, 10.0).get("limits.diamond_k_vw", l.diamond_k_vw, dl.k_vw)?,
-            v_lim: Range::positive(10.0)
-                .note("0 allows no motion")
-                .get("limits.diamond_v_lim", l.diamond_v_lim, dl.v_lim)?,
+            v_lim: Range::positive(10.0).note("0 allows no motion").get(
+                "limits.diamond_v_lim",
+                l.diamond_v_lim,
+                dl.v_lim,
+            )?,
         };
 
         // Controller.
@@ -702,8 +712,7 @@ impl ScenarioFile {
             mp.inflation_radius,
             warehouse::PAPER_INFLATION_M,
         )?;
-        let robot_radius_m =
-            Range::positive(5.0).get("map.robot_radius", mp.robot_radius, 0.3)?;
+        let robot_radius_m = Range::positive(5.0).get("map.robot_radius", mp.robot_radius, 0.3)?;
         let (map_source, map) = match (&mp.builtin, &mp.file) {
             (Some(_), Some(_)) => {
                 return Err(ScenarioFileError::Conflict {
@@ -799,9 +808,14 @@ fn classify(text: &str, e: &toml::de::Error) -> ScenarioFileError {
             },
         };
     }
-    if ["invalid type", "invalid value", "unknown variant", "invalid length"]
-        .iter()
-        .any(|p| msg.starts_with(p))
+    if [
+        "invalid type",
+        "invalid value",
+        "unknown variant",
+        "invalid length",
+    ]
+    .iter()
+    .any(|p| msg.starts_with(p))
     {
         return ScenarioFileError::WrongType {
             key: if loc.key.is_empty() {
@@ -925,7 +939,10 @@ mod tests {
     #[test]
     fn errors_name_the_key() {
         let e = ScenarioFile::parse(&format!("{MIN}[load]\npayload = 3\n")).unwrap_err();
-        assert!(e.to_string().starts_with("load.payload: unknown key"), "{e}");
+        assert!(
+            e.to_string().starts_with("load.payload: unknown key"),
+            "{e}"
+        );
         let e = ScenarioFile::parse(&format!("{MIN}[load]\npayload_kg = \"x\"\n")).unwrap_err();
         assert!(e.to_string().starts_with("load.payload_kg = \"x\""), "{e}");
         let e = ScenarioFile::parse(&format!("{MIN}[[waypoints]]\nx = 1\ny = true\n")).unwrap_err();

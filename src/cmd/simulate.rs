@@ -28,7 +28,9 @@
 
 use super::CliError;
 use agv_controllers::hierarchy::{run_hierarchy_with, HierarchySettings, Load};
-use agv_controllers::scenario::{plan_scenario, run_scheme, ScenarioError, ScenarioSettings, Scheme};
+use agv_controllers::scenario::{
+    plan_scenario, run_scheme, ScenarioError, ScenarioSettings, Scheme,
+};
 use agv_controllers::scenario_file::{MapSource, Scenario};
 use agv_controllers::tracking::{StepTiming, TrackingSettings};
 use serde_json::{json, Value};

@@ -234,7 +234,11 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         write_file(out, &format!("{key}.csv"), |w| r.write_csv(w))?;
         if motors {
             let label = format!("{}kg", load.payload_kg(&hs.params).round() as i64);
-            motor_runs.push((label.replace("kg", " kg"), r));
+            motor_runs.push(figures::HierarchyRun {
+                label: label.replace("kg", " kg"),
+                report: r,
+                voltage: true,
+            });
         }
         progress.inc(1);
     }

@@ -50,7 +50,9 @@ pub enum B0Arg {
 /// Arguments of `agv dynamics`.
 #[derive(clap::Args, Debug)]
 #[command(group(clap::ArgGroup::new("what").required(true).args(["case", "study"])))]
-#[command(after_help = "Examples:\n  agv dynamics --case 1\n  agv dynamics --case 2 --b0 vehicle --derivative filtered\n  agv dynamics --study")]
+#[command(
+    after_help = "Examples:\n  agv dynamics --case 1\n  agv dynamics --case 2 --b0 vehicle --derivative filtered\n  agv dynamics --study"
+)]
 pub struct Args {
     /// Case 1 (no payload, no disturbance) or 2 (payload 3x the vehicle's mass,
     /// f_e = 0.2 M, tau_e = 0.2 I).

@@ -27,12 +27,14 @@
 //! unreachable is bad input (exit code 2).
 
 use super::CliError;
+use crate::report::figures::{self, FigureData, HierarchyRun};
 use agv_controllers::hierarchy::{run_hierarchy_with, HierarchySettings, Load};
 use agv_controllers::scenario::{
     plan_scenario, run_scheme, ScenarioError, ScenarioSettings, Scheme,
 };
 use agv_controllers::scenario_file::{MapSource, Scenario};
 use agv_controllers::tracking::{StepTiming, TrackingSettings};
+use agv_runtime::plant::Actuation;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
@@ -140,6 +142,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
         f(std::io::BufWriter::new(file))
             .map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
     };
+    let progress = super::progress_bar(7 + loads.len() as u64, "kinematic runs");
+    let mut kept_runs = Vec::new();
     let mut groups = Vec::new();
     for (prefix, settings) in [("", &settings), ("plain_", &plain)] {
         let mut schemes = serde_json::Map::new();
@@ -181,6 +185,16 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 json!({ "mean": run.tick_time_us.0, "max": run.tick_time_us.1 }),
             );
             schemes.insert(scheme.as_str().into(), entry);
+            tracing::info!(
+                scheme = scheme.as_str(),
+                prefix,
+                e_max = r.position.max,
+                "kinematic run"
+            );
+            if prefix.is_empty() {
+                kept_runs.push((scheme, run.report));
+            }
+            progress.inc(1);
         }
         groups.push(Value::Object(schemes));
     }
@@ -189,6 +203,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
     // The full hierarchy (tracking MPC at 20 Hz, RESO at 100 Hz, the eq1 plant at 1 kHz), named
     // by load: for `paper` hierarchy_0kg, hierarchy_60kg, and hierarchy_case2 (3 M0 payload,
     // f_e, tau_e); for a file its load's key.
+    progress.set_message("hierarchy runs");
+    let mut hier_runs = Vec::new();
     for load in loads {
         let hs = HierarchySettings {
             load,
@@ -196,6 +212,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
         };
         let r = run_hierarchy_with(&plan, &hs).map_err(|e| CliError::Internal(e.to_string()))?;
         let name = load.scheme_key();
+        write(format!("{name}.csv"), &|w| r.write_csv(w))?;
+        tracing::info!(run = name.as_str(), e_max = r.position.max, "hierarchy run");
         let mut entry = stats(&r.position);
         if let Value::Object(o) = &mut entry {
             o.insert("cross_track".into(), stats(&r.cross_track));
@@ -211,7 +229,36 @@ pub fn run(a: Args) -> Result<(), CliError> {
         if let Value::Object(m) = &mut schemes {
             m.insert(name, entry);
         }
+        let label = match load {
+            Load::Case2 => "case 2".to_string(),
+            _ => format!("{} kg", load.payload_kg(&hs.params).round() as i64),
+        };
+        hier_runs.push(HierarchyRun {
+            label,
+            report: r,
+            voltage: hs.actuation == Actuation::DcMotor,
+        });
+        progress.inc(1);
     }
+    progress.set_message("figures");
+    let map_name = match &scenario.map_source {
+        MapSource::Builtin(_) => "built-in warehouse map".to_string(),
+        MapSource::File(p) => format!(
+            "map {}",
+            p.file_name()
+                .map_or(String::new(), |f| f.to_string_lossy().into_owned())
+        ),
+    };
+    let data = FigureData {
+        plan: &plan,
+        map_name: &map_name,
+        schemes: &kept_runs,
+        hierarchy: &hier_runs,
+        dynamics: &[],
+    };
+    let figs = figures::write_all(&a.out, &data)
+        .map_err(|e| CliError::Internal(format!("figures: {e}")))?;
+    progress.finish_and_clear();
     let out = json!({
         "scenario": scenario.name,
         "map": match &scenario.map_source {
@@ -231,6 +278,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         },
         "schemes": schemes,
         "plain": plain_schemes,
+        "figures": figs.iter().map(|f| format!("{}.png", f.stem)).collect::<Vec<_>>(),
     });
     println!(
         "{}",

@@ -42,10 +42,20 @@ pub enum DriveArg {
 )]
 pub struct Args {
     /// Payload masses (kg), comma-separated, each within 0 ..= 3 times the vehicle's mass.
-    #[arg(long, value_delimiter = ',', default_value = "0,30,60,90", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,30,60,90",
+        allow_hyphen_values = true
+    )]
     pub payloads: Vec<f64>,
     /// Disturbance fractions f (f_e = f M, tau_e = f I), comma-separated, each in 0 ..= 0.5.
-    #[arg(long, value_delimiter = ',', default_value = "0,0.2", allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "0,0.2",
+        allow_hyphen_values = true
+    )]
     pub disturbances: Vec<f64>,
     /// Noise seeds per combination (seeds 1..=N), 1 ..= 1000.
     #[arg(long, default_value_t = 4)]

@@ -18,8 +18,8 @@
 //! of the platform: nothing to compute.
 
 use super::plot::{
-    chart, dashed, draw_map, draw_poses, headroom, legend, line, map_size, map_window, range_of,
-    render, DrawResult, FONT_FAMILY, PALETTE,
+    chart, dashed, draw_map, draw_poses, headroom, legend, line, map_size, map_window,
+    quiet_corner, range_of, render, DrawResult, FONT_FAMILY, PALETTE,
 };
 use agv_controllers::dynamics::TraceRow;
 use agv_controllers::hierarchy::HierarchyReport;
@@ -41,10 +41,20 @@ pub struct FigureData<'a> {
     pub map_name: &'a str,
     /// The kinematic runs of Table I, in the order (a), (b), (c).
     pub schemes: &'a [(Scheme, RunReport)],
-    /// The hierarchy's runs for Figs. 12-14: label (`0 kg`), report. Two runs, or none.
-    pub hierarchy: &'a [(String, HierarchyReport)],
+    /// The hierarchy's runs for Figs. 12-14 (Figs. 12 and 13 show the first two).
+    pub hierarchy: &'a [HierarchyRun],
     /// The dynamic-control traces for Figs. 8-9: per case, the RESO's and the PID's.
     pub dynamics: &'a [(u32, Vec<TraceRow>, Vec<TraceRow>)],
+}
+
+/// A hierarchy run to plot.
+pub struct HierarchyRun {
+    /// What it carried (`0 kg`), for captions and file names.
+    pub label: String,
+    /// The run.
+    pub report: HierarchyReport,
+    /// The RESO drove motor voltages (else wheel torques).
+    pub voltage: bool,
 }
 
 /// One written figure.
@@ -159,8 +169,9 @@ pub fn write_all(dir: &Path, data: &FigureData<'_>) -> Result<Vec<Figure>, Box<d
         "Fig. 11",
         "Trajectory planning: (a) the map and the original path, (b) the improved path by speed",
     );
-    for (k, (label, run)) in data.hierarchy.iter().enumerate().take(2) {
-        let stem = format!("fig{}_hierarchy_{}", 12 + k, label.replace(' ', ""));
+    for (k, run) in data.hierarchy.iter().enumerate().take(2) {
+        let n = 12 + k;
+        let stem = format!("fig{n}_hierarchy_{}", run.label.replace(' ', ""));
         render!(
             dir,
             &stem,
@@ -168,14 +179,20 @@ pub fn write_all(dir: &Path, data: &FigureData<'_>) -> Result<Vec<Figure>, Box<d
             fig12,
             data,
             &win,
-            label,
+            n,
             run
         );
         add(
             &stem,
-            &format!("Fig. {}", 12 + k),
+            &format!("Fig. {n}"),
             &format!(
-                "The hierarchy with {label}: (a) trajectory tracking, (b) RESO response, (c) motor voltages"
+                "The hierarchy with {}: (a) trajectory tracking, (b) RESO response, (c) {}",
+                run.label,
+                if run.voltage {
+                    "motor voltages"
+                } else {
+                    "wheel torques"
+                }
             ),
         );
     }
@@ -203,6 +220,11 @@ fn path_points(plan: &PlannedScenario) -> Vec<[f64; 2]> {
 }
 
 type Win = (Range<f64>, Range<f64>);
+
+/// Where the legend of a map figure hides the least of the paths and poses.
+fn corner(d: &FigureData<'_>, win: &Win) -> SeriesLabelPosition {
+    quiet_corner(&win.0, &win.1, path_points(d.plan))
+}
 
 fn map_chart<'a, DB: DrawingBackend + 'a>(
     area: &'a DrawingArea<DB, Shift>,
@@ -236,7 +258,7 @@ where
     let cap = format!("Fig. 3: the task on the {}", d.map_name);
     let mut c = map_chart(root, &cap, win, d)?;
     draw_poses(&mut c, &d.plan.poses, 0.8)?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)
+    legend(&mut c, corner(d, win))
 }
 
 fn original_path(plan: &PlannedScenario) -> Vec<(f64, f64)> {
@@ -265,7 +287,7 @@ where
     let sm = d.plan.smoothed.iter().map(|s| (s[0], s[1]));
     line(&mut c, sm, PALETTE[1], 2, "MPC-improved path (Algorithm 1)")?;
     draw_poses(&mut c, &d.plan.poses, 0.8)?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)
+    legend(&mut c, corner(d, win))
 }
 
 /// The reference path coloured by `v_ref`, with a colour bar on the right.
@@ -297,7 +319,7 @@ where
         )
     }))?;
     draw_poses(&mut c, &d.plan.poses, 0.8)?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    legend(&mut c, corner(d, win))?;
     // Colour bar.
     let mut bar = ChartBuilder::on(&right)
         .margin_top(40)
@@ -404,7 +426,7 @@ where
             2,
             "actual",
         )?;
-        legend(&mut c, SeriesLabelPosition::UpperRight)?;
+        legend(&mut c, corner(d, win))?;
     }
     Ok(())
 }
@@ -610,7 +632,7 @@ where
         "original path (A*)",
     )?;
     draw_poses(&mut c, &d.plan.poses, 0.8)?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    legend(&mut c, corner(d, win))?;
     speed_panel(
         &bottom,
         "Fig. 11(b): the MPC-improved path and its speed",
@@ -623,13 +645,13 @@ fn fig12<'a, DB: DrawingBackend + 'a>(
     root: &'a DrawingArea<DB, Shift>,
     d: &FigureData<'_>,
     win: &Win,
-    label: &str,
-    run: &HierarchyReport,
+    n: usize,
+    h: &HierarchyRun,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let n = if label.starts_with('0') { 12 } else { 13 };
+    let (label, run) = (&h.label, &h.report);
     let (_, h) = root.dim_in_pixel();
     let (top, rest) = root.split_vertically(h - 2 * 340);
     let (mid, bottom) = rest.split_vertically(340);
@@ -650,7 +672,7 @@ where
         2,
         "actual",
     )?;
-    legend(&mut c, SeriesLabelPosition::UpperRight)?;
+    legend(&mut c, corner(d, win))?;
 
     let t0 = run.log.first().map_or(0.0, |r| r.t);
     let t_max = run.log.last().map_or(1.0, |r| r.t - t0).max(1e-6);
@@ -728,7 +750,7 @@ where
     let series: Vec<_> = d
         .hierarchy
         .iter()
-        .map(|(_, r)| hierarchy_errors(r, &d.plan.mpc_reference))
+        .map(|h| hierarchy_errors(&h.report, &d.plan.mpc_reference))
         .collect();
     let t_max = series.iter().flatten().map(|e| e.0).fold(1.0, f64::max);
     let y_max = series
@@ -738,8 +760,12 @@ where
         .fold(1e-3, f64::max)
         * 1.1;
     let areas = root.split_evenly((d.hierarchy.len(), 1));
-    for (k, (((label, _), e), area)) in d.hierarchy.iter().zip(&series).zip(&areas).enumerate() {
-        let cap = format!("Fig. 14({}): {label} payload", char::from(b'a' + k as u8));
+    for (k, ((h, e), area)) in d.hierarchy.iter().zip(&series).zip(&areas).enumerate() {
+        let cap = format!(
+            "Fig. 14({}): {} payload",
+            char::from(b'a' + k as u8),
+            h.label
+        );
         error_panel(area, &cap, e, y_max, t_max)?;
     }
     Ok(())

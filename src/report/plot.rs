@@ -186,6 +186,50 @@ pub fn range_of(values: impl IntoIterator<Item = f64>, pad: f64) -> Range<f64> {
     lo - pad * span..hi + pad * span
 }
 
+/// The corner of the window `(x, y)` whose legend-sized box (40 % x 22 %) holds the fewest of
+/// `points`: where a legend hides the least.
+pub fn quiet_corner(
+    x: &Range<f64>,
+    y: &Range<f64>,
+    points: impl IntoIterator<Item = [f64; 2]> + Clone,
+) -> SeriesLabelPosition {
+    let (w, h) = (0.4 * (x.end - x.start), 0.22 * (y.end - y.start));
+    let corners = [
+        (
+            SeriesLabelPosition::UpperRight,
+            x.end - w..x.end,
+            y.end - h..y.end,
+        ),
+        (
+            SeriesLabelPosition::UpperLeft,
+            x.start..x.start + w,
+            y.end - h..y.end,
+        ),
+        (
+            SeriesLabelPosition::LowerRight,
+            x.end - w..x.end,
+            y.start..y.start + h,
+        ),
+        (
+            SeriesLabelPosition::LowerLeft,
+            x.start..x.start + w,
+            y.start..y.start + h,
+        ),
+    ];
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, bx, by) in corners {
+        let n = points
+            .clone()
+            .into_iter()
+            .filter(|p| bx.contains(&p[0]) && by.contains(&p[1]))
+            .count();
+        if n < best.0 {
+            best = (n, pos);
+        }
+    }
+    best.1
+}
+
 /// `r` with 30 % more room at the top, where the legend goes.
 pub fn headroom(r: Range<f64>) -> Range<f64> {
     let span = r.end - r.start;

@@ -17,8 +17,9 @@
 use super::CliError;
 use crate::report::plot::{self, chart, headroom, legend, line, range_of, render, PALETTE};
 use agv_controllers::hierarchy::{run_hierarchy_with, HierarchyReport, HierarchySettings, Load};
-use agv_controllers::scenario::{plan_paper, PlannedScenario, ScenarioSettings};
-use agv_runtime::plant::{Payload, VehicleParams};
+use agv_controllers::scenario::PlannedScenario;
+use agv_controllers::scenario_file::Scenario;
+use agv_runtime::plant::{Actuation, Payload, VehicleParams};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -41,6 +42,10 @@ pub enum DriveArg {
     after_help = "Examples:\n  agv sweep --out out/sweep\n  agv sweep --payloads 0,45,90 --disturbances 0,0.1,0.2 --seeds 8 --drive voltage --out out/sweep"
 )]
 pub struct Args {
+    /// Scenario: `paper` (the task A -> B -> C on the built-in map) or a TOML scenario file
+    /// (its map, waypoints, vehicle, controller and noise; its load is replaced by the sweep's).
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
     /// Payload masses (kg), comma-separated, each within 0 ..= 3 times the vehicle's mass.
     #[arg(
         long,
@@ -60,9 +65,9 @@ pub struct Args {
     /// Noise seeds per combination (seeds 1..=N), 1 ..= 1000.
     #[arg(long, default_value_t = 4)]
     pub seeds: u64,
-    /// What the RESO drives.
-    #[arg(long, value_enum, default_value_t = DriveArg::Torque)]
-    pub drive: DriveArg,
+    /// What the RESO drives (default: the scenario's, wheel torques for `paper`).
+    #[arg(long, value_enum)]
+    pub drive: Option<DriveArg>,
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -135,12 +140,24 @@ fn load_of(params: &VehicleParams, m: f64, f: f64) -> Load {
 /// [`CliError::Input`] for bad arguments or an unwritable `--out`; [`CliError::Internal`] when
 /// planning or a run fails.
 pub fn run(a: Args) -> Result<(), CliError> {
-    let base = HierarchySettings::default();
+    let scenario = if a.scenario == "paper" {
+        Scenario::paper()
+    } else if a.scenario.ends_with(".toml") {
+        Scenario::load(&a.scenario)
+            .map_err(|e| CliError::Input(format!("--scenario {}: {e}", a.scenario)))?
+    } else {
+        return Err(CliError::Input(format!(
+            "--scenario {}: unknown (known: paper, or a .toml scenario file)",
+            a.scenario
+        )));
+    };
+    let base = scenario.hierarchy;
     validate(&a, &base.params)?;
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
-    let plan = plan_paper(&ScenarioSettings::default())
-        .map_err(|e| CliError::Internal(format!("planning: {e}")))?;
+    let plan = scenario
+        .plan()
+        .map_err(|e| CliError::Input(format!("--scenario {}: planning: {e}", a.scenario)))?;
     let mut cases = Vec::new();
     for &m in &a.payloads {
         for &f in &a.disturbances {
@@ -157,8 +174,15 @@ pub fn run(a: Args) -> Result<(), CliError> {
             load: load_of(&base.params, m, f),
             ..base
         };
-        if let DriveArg::Voltage = a.drive {
-            hs = hs.with_motors();
+        match a.drive {
+            Some(DriveArg::Voltage) => hs = hs.with_motors(),
+            Some(DriveArg::Torque) => {
+                let d = agv_runtime::observer::ResoSettings::default();
+                hs.actuation = Actuation::Torque;
+                hs.reso.m_v = d.m_v;
+                hs.reso.m_omega = d.m_omega;
+            }
+            None => {}
         }
         let report = run_hierarchy_with(&plan, &hs)
             .map_err(|e| CliError::Internal(format!("payload {m} kg, f {f}, seed {seed}: {e}")))?;
@@ -181,7 +205,13 @@ pub fn run(a: Args) -> Result<(), CliError> {
     };
     bar.finish_and_clear();
     let runs = runs?;
-    write_outputs(&a, &plan, &runs)
+    let drive = match a.drive {
+        Some(DriveArg::Voltage) => "voltage",
+        Some(DriveArg::Torque) => "torque",
+        None if base.actuation == Actuation::DcMotor => "voltage",
+        None => "torque",
+    };
+    write_outputs(&a, drive, &plan, &runs)
 }
 
 /// Per (payload, disturbance): (mean e_max, max e_max, mean e_mean, max e_mean, goals reached,
@@ -204,7 +234,12 @@ fn summarise(runs: &[Run], m: f64, f: f64) -> (f64, f64, f64, f64, usize, usize)
     )
 }
 
-fn write_outputs(a: &Args, _plan: &PlannedScenario, runs: &[Run]) -> Result<(), CliError> {
+fn write_outputs(
+    a: &Args,
+    drive: &str,
+    _plan: &PlannedScenario,
+    runs: &[Run],
+) -> Result<(), CliError> {
     let io = |e: std::io::Error| CliError::Internal(format!("{}: {e}", a.out.display()));
     let mut csv =
         std::io::BufWriter::new(std::fs::File::create(a.out.join("sweep.csv")).map_err(io)?);
@@ -233,10 +268,7 @@ fn write_outputs(a: &Args, _plan: &PlannedScenario, runs: &[Run]) -> Result<(), 
     println!(
         "Sweep: {} runs of the hierarchy ({} drive), seeds 1..={}; position error (m) over the seeds",
         runs.len(),
-        match a.drive {
-            DriveArg::Torque => "torque",
-            DriveArg::Voltage => "voltage",
-        },
+        drive,
         a.seeds
     );
     println!(
@@ -255,7 +287,7 @@ fn write_outputs(a: &Args, _plan: &PlannedScenario, runs: &[Run]) -> Result<(), 
                 "e_max": {"mean": mx, "max": mxx}, "e_mean": {"mean": mn, "max": mnx}, "goals_reached": ok}));
         }
     }
-    let summary = json!({"drive": format!("{:?}", a.drive).to_lowercase(), "seeds": a.seeds, "groups": groups,
+    let summary = json!({"scenario": a.scenario, "drive": drive, "seeds": a.seeds, "groups": groups,
         "all_goals_reached": runs.iter().all(|r| r.report.goals_reached()),
         "all_collision_free": runs.iter().all(|r| r.report.collision_free)});
     std::fs::write(

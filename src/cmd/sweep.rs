@@ -214,9 +214,18 @@ pub fn run(a: Args) -> Result<(), CliError> {
     write_outputs(&a, drive, &plan, &runs)
 }
 
-/// Per (payload, disturbance): (mean e_max, max e_max, mean e_mean, max e_mean, goals reached,
-/// runs).
-fn summarise(runs: &[Run], m: f64, f: f64) -> (f64, f64, f64, f64, usize, usize) {
+/// One (payload, disturbance) combination over its seeds.
+struct Group {
+    e_max_mean: f64,
+    e_max_max: f64,
+    e_mean_mean: f64,
+    e_mean_max: f64,
+    goals_reached: usize,
+    runs: usize,
+}
+
+/// The runs of payload `m` and disturbance `f` summarised over their seeds.
+fn summarise(runs: &[Run], m: f64, f: f64) -> Group {
     let sel: Vec<&Run> = runs
         .iter()
         .filter(|r| r.payload_kg == m && r.disturbance == f)
@@ -224,14 +233,14 @@ fn summarise(runs: &[Run], m: f64, f: f64) -> (f64, f64, f64, f64, usize, usize)
     let n = sel.len().max(1) as f64;
     let emax: Vec<f64> = sel.iter().map(|r| r.report.position.max).collect();
     let emean: Vec<f64> = sel.iter().map(|r| r.report.position.mean).collect();
-    (
-        emax.iter().sum::<f64>() / n,
-        emax.iter().copied().fold(0.0, f64::max),
-        emean.iter().sum::<f64>() / n,
-        emean.iter().copied().fold(0.0, f64::max),
-        sel.iter().filter(|r| r.report.goals_reached()).count(),
-        sel.len(),
-    )
+    Group {
+        e_max_mean: emax.iter().sum::<f64>() / n,
+        e_max_max: emax.iter().copied().fold(0.0, f64::max),
+        e_mean_mean: emean.iter().sum::<f64>() / n,
+        e_mean_max: emean.iter().copied().fold(0.0, f64::max),
+        goals_reached: sel.iter().filter(|r| r.report.goals_reached()).count(),
+        runs: sel.len(),
+    }
 }
 
 fn write_outputs(
@@ -278,7 +287,15 @@ fn write_outputs(
     let mut groups = Vec::new();
     for &m in &a.payloads {
         for &f in &a.disturbances {
-            let (mx, mxx, mn, mnx, ok, n) = summarise(runs, m, f);
+            let g = summarise(runs, m, f);
+            let (mx, mxx, mn, mnx, ok, n) = (
+                g.e_max_mean,
+                g.e_max_max,
+                g.e_mean_mean,
+                g.e_mean_max,
+                g.goals_reached,
+                g.runs,
+            );
             println!(
                 "  {m:>10.1} {f:>6.2} {mx:>12.4} {mxx:>11.4} {mn:>12.4} {mnx:>11.4} {:>7}",
                 format!("{ok}/{n}")
@@ -338,7 +355,7 @@ where
     )?;
     for (k, &f) in a.disturbances.iter().enumerate() {
         let color = PALETTE[(1 + k) % PALETTE.len()];
-        let pts = |pick: fn(&(f64, f64, f64, f64, usize, usize)) -> f64| {
+        let pts = |pick: fn(&Group) -> f64| {
             a.payloads
                 .iter()
                 .map(|&m| (m, pick(&summarise(runs, m, f))))
@@ -346,14 +363,14 @@ where
         };
         line(
             &mut c,
-            pts(|s| s.0),
+            pts(|g| g.e_max_mean),
             color,
             2,
             &format!("e_max, mean over seeds, f = {f}"),
         )?;
         plot::dashed(
             &mut c,
-            pts(|s| s.2),
+            pts(|g| g.e_mean_mean),
             color,
             2,
             &format!("e_mean, mean over seeds, f = {f}"),

@@ -303,3 +303,43 @@ fn measure_bounds() {
          worst step ratio {worst_mono:.3}; sampled 100 Hz worst {worst_sampled:.4}"
     );
 }
+
+/// `CommandDerivative::Ramp`: the reference the RESO tracks moves from the old command to the
+/// new one within one command period and never leaves the range of the commands, so a
+/// command at a limit is not pushed past by a held slope. Checked on the controller's output:
+/// with the plant replaced by a perfect integrator of the applied `u` (b = b0), the velocity
+/// follows the ramp, so its largest value is the largest command (to the tracking error).
+#[test]
+fn ramp_reference_stays_within_the_commands() {
+    use agv_runtime::observer::{CommandDerivative, ResoController, ResoSettings};
+    let run = |mode: CommandDerivative| -> f64 {
+        let s = ResoSettings {
+            command_derivative: mode,
+            wheel_output_max: 1e6,
+            m_v: 1e6,
+            m_omega: 1e6,
+            ..ResoSettings::default()
+        };
+        let mut c = ResoController::new(s).unwrap();
+        let (mut v, mut w, mut v_max) = (0.0f64, 0.0f64, 0.0f64);
+        // A ramp to 0.4 at 0.5 m/s^2 in 20 Hz steps, then held.
+        for k in 0..60 {
+            let r = (0.025 * k as f64).min(0.4);
+            c.set_command(r, 0.0).unwrap();
+            for _ in 0..5 {
+                let out = c.step(v, w);
+                v += s.dt_s * s.b0_v * out.u_v;
+                w += s.dt_s * s.b0_omega * out.u_omega;
+                v_max = v_max.max(v);
+            }
+        }
+        v_max
+    };
+    let held = run(CommandDerivative::HeldSlope);
+    let ramp = run(CommandDerivative::Ramp);
+    println!("largest v: held slope {held:.5}, ramp {ramp:.5} (command 0.4)");
+    // Measured: held slope 0.41425 (its slope is fed forward one period past the corner),
+    // ramp 0.40000.
+    assert!(ramp <= 0.4 + 1e-6, "ramp {ramp}");
+    assert!(held > 0.41, "held slope {held}");
+}

@@ -35,6 +35,8 @@ pub enum DerivativeArg {
     HeldSlope,
     /// Filtered difference.
     Filtered,
+    /// The reference ramps to each new command over one command period.
+    Ramp,
 }
 
 /// Nominal gains `b0` on the command line.
@@ -120,6 +122,7 @@ fn settings_for(a: &Args) -> ExperimentSettings {
         DerivativeArg::Zero => CommandDerivative::Zero,
         DerivativeArg::HeldSlope => CommandDerivative::HeldSlope,
         DerivativeArg::Filtered => CommandDerivative::Filtered,
+        DerivativeArg::Ramp => CommandDerivative::Ramp,
     };
     if let B0Arg::Vehicle = a.b0 {
         let (b_v, b_w) = s.params.gains(&Default::default());

@@ -18,6 +18,11 @@ use super::reso::{ChannelSettings, ChannelStep, Discretisation, ResoChannel};
 ///   acceleration forward and the mean lag vanishes; what is left is the staircase itself.
 /// * [`CommandDerivative::Filtered`]: a dirty derivative `s / (tau s + 1)` of the staircase
 ///   at the low-level rate, `tau = derivative_filter_s`.
+/// * [`CommandDerivative::Ramp`]: the reference itself ramps from where it was to the new
+///   command over one command period (a first-order hold one period late) and its slope is
+///   fed forward until it arrives. The reference never leaves the range of the commands, so
+///   a command at a speed limit is approached without the held slope pushing past it; the
+///   price is one command period of delay.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum CommandDerivative {
     /// No feed-forward.
@@ -27,6 +32,8 @@ pub enum CommandDerivative {
     HeldSlope,
     /// First-order filtered difference.
     Filtered,
+    /// The reference ramps to each new command over one command period.
+    Ramp,
 }
 
 /// Settings of [`ResoController`]. Defaults are the paper's (Section V): `eps = 0.01`,
@@ -190,6 +197,10 @@ struct CommandShaper {
     r: f64,
     slope: f64,
     filtered: f64,
+    /// The ramping reference of [`CommandDerivative::Ramp`].
+    ramp: f64,
+    /// Its slope towards `r` (0 once there).
+    ramp_slope: f64,
     has_command: bool,
 }
 
@@ -199,6 +210,8 @@ impl CommandShaper {
             r: 0.0,
             slope: 0.0,
             filtered: 0.0,
+            ramp: 0.0,
+            ramp_slope: 0.0,
             has_command: false,
         }
     }
@@ -206,25 +219,37 @@ impl CommandShaper {
     fn set(&mut self, r: f64, period_s: f64) {
         if self.has_command {
             self.slope = (r - self.r) / period_s;
+            self.ramp_slope = (r - self.ramp) / period_s;
         } else {
             self.filtered = r;
             self.slope = 0.0;
+            self.ramp = r;
+            self.ramp_slope = 0.0;
         }
         self.r = r;
         self.has_command = true;
     }
 
     /// `(r, r_dot)` for this tick; advances the derivative filter `tau f' = r - f` exactly
-    /// over one tick (`alpha = 1 - exp(-h / tau)`, `inv_tau = 1 / tau`).
+    /// over one tick (`alpha = 1 - exp(-h / tau)`, `inv_tau = 1 / tau`) and the ramp by one
+    /// tick of `h` seconds (stopping at `r`).
     #[inline]
-    fn sample(&mut self, mode: CommandDerivative, alpha: f64, inv_tau: f64) -> (f64, f64) {
-        let r_dot = match mode {
-            CommandDerivative::Zero => 0.0,
-            CommandDerivative::HeldSlope => self.slope,
-            CommandDerivative::Filtered => (self.r - self.filtered) * inv_tau,
+    fn sample(&mut self, mode: CommandDerivative, alpha: f64, inv_tau: f64, h: f64) -> (f64, f64) {
+        let out = match mode {
+            CommandDerivative::Zero => (self.r, 0.0),
+            CommandDerivative::HeldSlope => (self.r, self.slope),
+            CommandDerivative::Filtered => (self.r, (self.r - self.filtered) * inv_tau),
+            CommandDerivative::Ramp => (self.ramp, self.ramp_slope),
         };
         self.filtered += alpha * (self.r - self.filtered);
-        (self.r, r_dot)
+        let next = self.ramp + self.ramp_slope * h;
+        if (self.ramp_slope > 0.0 && next >= self.r) || (self.ramp_slope < 0.0 && next <= self.r) {
+            self.ramp = self.r;
+            self.ramp_slope = 0.0;
+        } else {
+            self.ramp = next;
+        }
+        out
     }
 }
 
@@ -302,8 +327,9 @@ impl ResoController {
         let s = &self.settings;
         let (mode, max_held, lim) = (s.command_derivative, s.max_held_ticks, s.wheel_output_max);
         let (alpha, inv_tau) = (self.filter_alpha, self.filter_inv_tau);
-        let (rv, rv_dot) = self.cmd_v.sample(mode, alpha, inv_tau);
-        let (rw, rw_dot) = self.cmd_omega.sample(mode, alpha, inv_tau);
+        let h = s.dt_s;
+        let (rv, rv_dot) = self.cmd_v.sample(mode, alpha, inv_tau, h);
+        let (rw, rw_dot) = self.cmd_omega.sample(mode, alpha, inv_tau, h);
 
         let (uv, v_status) = Self::channel_control(
             &mut self.v,

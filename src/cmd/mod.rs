@@ -39,6 +39,20 @@ pub fn default_run(out: &std::path::Path) -> Result<(), CliError> {
     default_run::run(out)
 }
 
+/// A spinner on stderr for a run of unknown length (hidden when stderr is not a terminal);
+/// `finish_and_clear` it when done.
+pub fn spinner(what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new_spinner();
+    if let Ok(style) =
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {msg}")
+    {
+        bar.set_style(style);
+    }
+    bar.set_message(what.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(120));
+    bar
+}
+
 /// A progress bar of `len` steps on stderr (hidden when stderr is not a terminal).
 pub fn progress_bar(len: u64, first: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(len);

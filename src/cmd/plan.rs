@@ -185,7 +185,16 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let grid = load_map(&a.map)?
         .inflate(a.radius)
         .map_err(|e| CliError::Input(format!("--radius: {e}")))?;
-    let p = plan_poses(&grid, &poses, a.vc)?;
+    let spin = super::spinner("A*, MPC smoothing, velocity planning");
+    let p = plan_poses(&grid, &poses, a.vc);
+    spin.finish_and_clear();
+    let p = p?;
+    tracing::info!(
+        status = p.status.as_str(),
+        planning_ms = p.planning_time_ms,
+        smoothing_ms = p.smoothing_time_ms,
+        "planned"
+    );
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
     let mut orig = String::from("x,y\n");

@@ -101,22 +101,28 @@ pub fn run(a: Args) -> Result<(), CliError> {
         ..SmoothingSettings::default()
     };
     let t0 = Instant::now();
-    let (s, clearance) = match &a.map {
-        None => (
-            smooth_free(&path, &settings).map_err(|e| CliError::Input(e.to_string()))?,
-            None,
-        ),
-        Some(m) => {
-            let grid = load_map(m)?
-                .inflate(a.radius)
-                .map_err(|e| CliError::Input(format!("--radius: {e}")))?;
-            let s = smooth_on_map(&path, &grid, &settings)
-                .map_err(|e| CliError::Input(e.to_string()))?;
-            let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
-            let c = grid.check_polyline(&xy).min_clearance_m;
-            (s, Some(c))
-        }
+    let spin = super::spinner("MPC smoothing (Algorithm 1)");
+    let smoothed = || -> Result<_, CliError> {
+        Ok(match &a.map {
+            None => (
+                smooth_free(&path, &settings).map_err(|e| CliError::Input(e.to_string()))?,
+                None,
+            ),
+            Some(m) => {
+                let grid = load_map(m)?
+                    .inflate(a.radius)
+                    .map_err(|e| CliError::Input(format!("--radius: {e}")))?;
+                let s = smooth_on_map(&path, &grid, &settings)
+                    .map_err(|e| CliError::Input(e.to_string()))?;
+                let xy: Vec<[f64; 2]> = s.states.iter().map(|q| [q[0], q[1]]).collect();
+                let c = grid.check_polyline(&xy).min_clearance_m;
+                (s, Some(c))
+            }
+        })
     };
+    let smoothed = smoothed();
+    spin.finish_and_clear();
+    let (s, clearance) = smoothed?;
     let smoothing_time_ms = t0.elapsed().as_secs_f64() * 1e3;
     let traj = velocity::plan(
         &s.states,

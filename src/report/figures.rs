@@ -324,7 +324,7 @@ where
     let mut bar = ChartBuilder::on(&right)
         .margin_top(40)
         .margin_bottom(50)
-        .margin_right(10)
+        .margin_right(28)
         .y_label_area_size(55)
         .build_cartesian_2d(0.0..1.0, 0.0..vmax)?;
     bar.configure_mesh()

@@ -142,21 +142,24 @@ fn default_run_writes_report_figures_and_logs() {
 
 #[test]
 fn sweep_runs_in_parallel_and_writes_its_table_and_plot() {
-    let d = tmp("sweep");
-    let o = d.to_str().unwrap();
-    let out = ok(&[
-        "sweep",
-        "--payloads",
-        "0,60",
-        "--disturbances",
-        "0.2",
-        "--seeds",
-        "1",
-        "--jobs",
-        "2",
-        "--out",
-        o,
-    ]);
+    let sweep = |jobs: &str| -> (String, PathBuf) {
+        let d = tmp(&format!("sweep{jobs}"));
+        let out = ok(&[
+            "sweep",
+            "--payloads",
+            "0,60",
+            "--disturbances",
+            "0.2",
+            "--seeds",
+            "1",
+            "--jobs",
+            jobs,
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        (out, d)
+    };
+    let (out, d) = sweep("2");
     assert!(out.contains("payload kg"), "{out}");
     assert_files(
         &d,
@@ -167,23 +170,11 @@ fn sweep_runs_in_parallel_and_writes_its_table_and_plot() {
             "sweep_error_vs_payload.png",
         ],
     );
+    png_size(&d.join("sweep_error_vs_payload.png"));
     let csv = std::fs::read_to_string(d.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     // One thread gives the same runs.
-    let d1 = tmp("sweep1");
-    ok(&[
-        "sweep",
-        "--payloads",
-        "0,60",
-        "--disturbances",
-        "0.2",
-        "--seeds",
-        "1",
-        "--jobs",
-        "1",
-        "--out",
-        d1.to_str().unwrap(),
-    ]);
+    let (_, d1) = sweep("1");
     assert_eq!(csv, std::fs::read_to_string(d1.join("sweep.csv")).unwrap());
 }
 
@@ -210,6 +201,8 @@ fn small_runs_of_the_other_subcommands() {
     assert_files(&d, &["smoothed.csv"]);
     let dy = ok(&["dynamics", "--case", "1"]);
     assert!(dy.contains("\"reso\""));
+    // `qp` and `nmpc` on small problem files: tests/engine_cli.rs; `simulate`:
+    // tests/tracking_cli.rs and tests/scenario_files.rs.
 }
 
 /// A 6 m x 6 m map (0.1 m cells) with a closed square wall around its centre.

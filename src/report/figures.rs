@@ -410,39 +410,51 @@ where
     let areas = root.split_evenly((d.schemes.len(), 1));
     for ((scheme, run), area) in d.schemes.iter().zip(&areas) {
         let cap = format!("Fig. 6{}", scheme_title(*scheme));
-        let mut c = map_chart(area, &cap, win, d)?;
-        let tr = d.plan.reference(*scheme);
-        dashed(
-            &mut c,
-            tr.samples().iter().map(|p| (p.x, p.y)),
-            PALETTE[0],
-            2,
-            "planned",
-        )?;
-        line(
-            &mut c,
-            run.log.iter().map(|r| (r.pose[0], r.pose[1])),
-            PALETTE[1],
-            2,
-            "actual",
-        )?;
-        legend(&mut c, corner(d, win))?;
+        let xy = run.log.iter().map(|r| (r.pose[0], r.pose[1]));
+        tracking_panel(area, &cap, win, d, d.plan.reference(*scheme), xy)?;
     }
     Ok(())
 }
 
+/// The map with a planned trajectory (black dashed) and the driven path (red).
+fn tracking_panel<'a, DB: DrawingBackend + 'a>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    win: &Win,
+    d: &FigureData<'_>,
+    planned: &Trajectory,
+    actual: impl IntoIterator<Item = (f64, f64)>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let mut c = map_chart(area, caption, win, d)?;
+    let p = planned.samples().iter().map(|p| (p.x, p.y));
+    dashed(&mut c, p, PALETTE[0], 2, "planned")?;
+    line(&mut c, actual, PALETTE[1], 2, "actual")?;
+    legend(&mut c, corner(d, win))
+}
+
+/// `(t - t_0, position error, |cross-track error|)` of rows `(t, pose, reference pose)`
+/// against `tr`.
+fn error_series(
+    rows: impl Iterator<Item = (f64, [f64; 3], [f64; 3])>,
+    tr: &Trajectory,
+) -> Vec<(f64, f64, f64)> {
+    let mut t0 = None;
+    rows.map(|(t, pose, reference)| {
+        let t0 = *t0.get_or_insert(t);
+        let e = (pose[0] - reference[0]).hypot(pose[1] - reference[1]);
+        let s = tr.sample_at(t);
+        let ct = cross_track_error(tr, [pose[0], pose[1]], tr.index_at(t), s.s);
+        (t - t0, e, ct.abs())
+    })
+    .collect()
+}
+
 /// `(t, position error, cross-track error)` series of a kinematic run.
 fn kinematic_errors(run: &RunReport, tr: &Trajectory) -> Vec<(f64, f64, f64)> {
-    let t0 = tr.first().t;
-    run.log
-        .iter()
-        .map(|r| {
-            let e = (r.pose[0] - r.reference[0]).hypot(r.pose[1] - r.reference[1]);
-            let s = tr.sample_at(r.t);
-            let ct = cross_track_error(tr, [r.pose[0], r.pose[1]], tr.index_at(r.t), s.s);
-            (r.t - t0, e, ct.abs())
-        })
-        .collect()
+    error_series(run.log.iter().map(|r| (r.t, r.pose, r.reference)), tr)
 }
 
 fn error_panel<'a, DB: DrawingBackend + 'a>(
@@ -656,23 +668,8 @@ where
     let (top, rest) = root.split_vertically(h - 2 * 340);
     let (mid, bottom) = rest.split_vertically(340);
     let cap = format!("Fig. {n}(a): trajectory tracking, {label}");
-    let mut c = map_chart(&top, &cap, win, d)?;
-    let tr = &d.plan.mpc_reference;
-    dashed(
-        &mut c,
-        tr.samples().iter().map(|p| (p.x, p.y)),
-        PALETTE[0],
-        2,
-        "planned",
-    )?;
-    line(
-        &mut c,
-        run.log.iter().map(|r| (r.pose[0], r.pose[1])),
-        PALETTE[1],
-        2,
-        "actual",
-    )?;
-    legend(&mut c, corner(d, win))?;
+    let xy = run.log.iter().map(|r| (r.pose[0], r.pose[1]));
+    tracking_panel(&top, &cap, win, d, &d.plan.mpc_reference, xy)?;
 
     let t0 = run.log.first().map_or(0.0, |r| r.t);
     let t_max = run.log.last().map_or(1.0, |r| r.t - t0).max(1e-6);
@@ -728,16 +725,7 @@ where
 }
 
 fn hierarchy_errors(run: &HierarchyReport, tr: &Trajectory) -> Vec<(f64, f64, f64)> {
-    let t0 = run.log.first().map_or(0.0, |r| r.t);
-    run.log
-        .iter()
-        .map(|r| {
-            let e = (r.pose[0] - r.reference[0]).hypot(r.pose[1] - r.reference[1]);
-            let s = tr.sample_at(r.t);
-            let ct = cross_track_error(tr, [r.pose[0], r.pose[1]], tr.index_at(r.t), s.s);
-            (r.t - t0, e, ct.abs())
-        })
-        .collect()
+    error_series(run.log.iter().map(|r| (r.t, r.pose, r.reference)), tr)
 }
 
 fn fig14<'a, DB: DrawingBackend + 'a>(

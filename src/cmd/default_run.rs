@@ -106,6 +106,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         rinfo.objective, rti_us
     );
 
+    tracing::info!(sqp_us, rti_us, j = info.objective, "engine checked");
     progress.inc(1);
     // 2. The paper's task on the built-in map.
     progress.set_message("planning");
@@ -175,6 +176,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
                 })?;
                 kept_runs.push((scheme, run.report));
             }
+            tracing::info!(scheme = name.as_str(), e_max = e.max, "kinematic run");
             progress.inc(1);
         }
     }
@@ -232,6 +234,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
                           "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse,
                           "goals_reached": r.goals_reached(), "collision_free": r.collision_free}));
         write_file(out, &format!("{key}.csv"), |w| r.write_csv(w))?;
+        tracing::info!(run = key.as_str(), e_max = e.max, "hierarchy run");
         if motors {
             let label = format!("{}kg", load.payload_kg(&hs.params).round() as i64);
             motor_runs.push(figures::HierarchyRun {
@@ -303,6 +306,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         dynamics: &traces,
     };
     let figures = figures::write_all(out, &data).map_err(internal)?;
+    tracing::info!(figures = figures.len(), "figures written");
     progress.inc(1);
     let sections = vec![
         (

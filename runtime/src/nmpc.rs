@@ -34,7 +34,8 @@ pub struct NmpcSettings {
     pub line_search: bool,
     /// Add the second-order terms of the model (`lambda' d2f`) to the Gauss-Newton Hessian:
     /// Newton's quadratic convergence where Gauss-Newton crawls (large residuals at sharp
-    /// corners). Falls back to Gauss-Newton for an iteration whose Hessian cannot be used.
+    /// corners). Falls back to Gauss-Newton for an iteration whose Hessian cannot be used (or
+    /// whose Newton step the line search rejects); the next iteration tries Newton again.
     /// Default false.
     pub exact_hessian: bool,
 }
@@ -344,7 +345,8 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             objective: f64::NAN,
             step: f64::INFINITY,
         };
-        let mut exact = self.settings.exact_hessian && self.settings.mode == NmpcMode::Sqp;
+        let want_exact = self.settings.exact_hessian && self.settings.mode == NmpcMode::Sqp;
+        let mut exact = want_exact;
         self.rollout(z0, dt);
         let mut j_cur = self.cost(refs, u_ref, u_prev);
         for it in 0..max_it {
@@ -367,7 +369,7 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 self.second_order_terms(refs, dt);
                 updated = self
                     .qp
-                    .update_model_with_hessian(&self.a, &self.b, &self.c, &self.extra)
+                    .update_model_with_hessian(&self.a, &self.b, &self.c, &self.extra, &self.u)
                     .is_ok();
                 if !updated {
                     exact = false;
@@ -446,6 +448,9 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                     break;
                 }
             }
+            // A Gauss-Newton fallback lasts one iteration: near the solution the Newton model
+            // is the one that converges quadratically.
+            exact = want_exact;
             if full <= self.settings.step_tol && qp_ok {
                 info.status = SolveStatus::Solved;
                 break;
@@ -554,9 +559,15 @@ mod tests {
         }
         nm.second_order_terms(&refs, &dt);
         let (a, b, c, e) = (nm.a.clone(), nm.b.clone(), nm.c.clone(), nm.extra.clone());
-        nm.qp.update_model_with_hessian(&a, &b, &c, &e).unwrap();
+        nm.qp.update_model_with_hessian(&a, &b, &c, &e, &u).unwrap();
         let p = nm.qp.condenser().hessian().to_vec();
         let n = 2 * h;
+        let info = nm
+            .qp
+            .solve(&z0, &refs, &u_ref, None, crate::solver::WarmStart::Cold);
+        assert!(info.objective.is_finite());
+        let q = nm.qp.linear_term().to_vec();
+        let c0 = nm.qp.constant_term();
         let cost = |uu: &[f64]| {
             let mut z = vec![0.0; 3 * (h + 1)];
             rollout_into(&z0, uu, &dt, &mut z);
@@ -582,6 +593,29 @@ mod tests {
         assert!(
             worst < 1e-5,
             "exact Hessian differs from finite differences by {worst:e}"
+        );
+        // The model's gradient and value at the linearisation point are the nonlinear
+        // cost's: the second-order terms enter as (U - U_k)' E (U - U_k) / 2.
+        let mut pu = vec![0.0; n];
+        crate::solver::symv(&p, &u, &mut pu);
+        let model_at_u: f64 = c0 + (0..n).map(|i| u[i] * (0.5 * pu[i] + q[i])).sum::<f64>();
+        assert!(
+            (model_at_u - cost(&u)).abs() < 1e-10,
+            "model {model_at_u} vs cost {}",
+            cost(&u)
+        );
+        let mut worst_g: f64 = 0.0;
+        for i in 0..n {
+            let mut up = u.clone();
+            up[i] += eps;
+            let jp = cost(&up);
+            up[i] -= 2.0 * eps;
+            let jm = cost(&up);
+            worst_g = worst_g.max(((jp - jm) / (2.0 * eps) - (pu[i] + q[i])).abs());
+        }
+        assert!(
+            worst_g < 1e-6,
+            "model gradient differs from finite differences by {worst_g:e}"
         );
     }
 }

@@ -110,8 +110,8 @@ pub fn emit(spec: &Spec) -> TokenStream {
             fn update_model(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> ::core::result::Result<(), ::agv_runtime::__private::SetupError> {
                 self.inner.update_model(a, b, c)
             }
-            fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64]) -> ::core::result::Result<(), ::agv_runtime::__private::SetupError> {
-                self.inner.update_model_with_hessian(a, b, c, extra)
+            fn update_model_with_hessian(&mut self, a: &[f64], b: &[f64], c: &[f64], extra: &[f64], u_lin: &[f64]) -> ::core::result::Result<(), ::agv_runtime::__private::SetupError> {
+                self.inner.update_model_with_hessian(a, b, c, extra, u_lin)
             }
             fn solve(&mut self, x0: &[f64], refs: &[f64], u_ref: &[f64], u_prev: ::core::option::Option<&[f64]>, warm: ::agv_runtime::__private::WarmStart) -> ::agv_runtime::__private::SolveInfo {
                 self.inner.solve(x0, refs, u_ref, u_prev, warm)

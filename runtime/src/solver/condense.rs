@@ -38,6 +38,10 @@ pub struct Condenser<const NX: usize, const NU: usize> {
     xbar: Vec<[f64; NX]>,
     /// Scratch for the backward recursion.
     w: Vec<[[f64; NU]; NX]>,
+    /// With second-order terms `E` about `U_k`: `E U_k` and `U_k' E U_k / 2`, which keep the
+    /// model's gradient and value at `U_k` those of the linearisation.
+    hess_shift: Vec<f64>,
+    hess_shift_c0: f64,
     model_set: bool,
 }
 
@@ -72,6 +76,8 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
             p: vec![0.0; n * n],
             xbar: vec![[0.0; NX]; horizon + 1],
             w: vec![[[0.0; NU]; NX]; horizon],
+            hess_shift: vec![0.0; n],
+            hess_shift_c0: 0.0,
             model_set: false,
         })
     }
@@ -168,12 +174,18 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
             }
         }
         self.condense_hessian();
+        self.hess_shift.fill(0.0);
+        self.hess_shift_c0 = 0.0;
         self.model_set = true;
         Ok(())
     }
 
     /// As [`Condenser::update_model`], then adds `extra` (column-major `n x n`, symmetric) to
-    /// the Hessian: the second-order terms of an exact-Hessian SQP.
+    /// the Hessian: the second-order terms `E` of an exact-Hessian SQP about the linearisation
+    /// point `u_lin` (`U_k`). The QP is then the GN model plus `(U - U_k)' E (U - U_k) / 2`:
+    /// [`Condenser::gradient`] subtracts `E U_k` from `q` and adds `U_k' E U_k / 2` to `c0`,
+    /// so that the model's gradient and value at `U_k` stay those of the nonlinear cost
+    /// (adding `U' E U / 2` alone would shift the gradient by `E U_k`).
     ///
     /// # Errors
     /// [`SetupError`] for wrong sizes or non-finite data.
@@ -186,14 +198,24 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
         b: &[f64],
         c: &[f64],
         extra: &[f64],
+        u_lin: &[f64],
     ) -> Result<(), SetupError> {
         let n = self.n();
         check_len("extra Hessian", extra, n * n)?;
         check_finite("extra Hessian", extra)?;
+        check_len("linearisation point", u_lin, n)?;
+        check_finite("linearisation point", u_lin)?;
         self.update_model(a, b, c)?;
         for (p, e) in self.p.iter_mut().zip(extra) {
             *p += e;
         }
+        super::kernels::symv(extra, u_lin, &mut self.hess_shift);
+        self.hess_shift_c0 = 0.5
+            * u_lin
+                .iter()
+                .zip(&self.hess_shift)
+                .map(|(u, e)| u * e)
+                .sum::<f64>();
         Ok(())
     }
 
@@ -331,6 +353,10 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
                 q[(i - 1) * NU + cc] = 2.0 * btl[cc];
             }
         }
+        for (qj, e) in q.iter_mut().zip(&self.hess_shift) {
+            *qj -= e;
+        }
+        c0 += self.hess_shift_c0;
         let (r, s) = (self.weights.r, self.weights.s);
         for i in 0..h {
             let ur = &u_ref[i * NU..(i + 1) * NU];

@@ -159,9 +159,10 @@ impl<const NX: usize, const NU: usize> FistaQp<NX, NU> {
         b: &[f64],
         c: &[f64],
         extra: &[f64],
+        u_lin: &[f64],
     ) -> Result<(), SetupError> {
         self.ready = false;
-        self.cond.update_model_with_hessian(a, b, c, extra)?;
+        self.cond.update_model_with_hessian(a, b, c, extra, u_lin)?;
         self.raw_mode = false;
         self.prepare()
     }

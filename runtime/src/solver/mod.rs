@@ -15,9 +15,10 @@
 //! inputs `U = (u_0, ..., u_{H-1})`; `J(U) = 0.5 U'PU + q'U + c0` exactly (no factor 1/2 in the
 //! stage costs, as in `equ:cost`). [`Condenser`] builds `P` once per model update by a backward
 //! block recursion (the left-hand side) and `q`, `c0` every solve (the right-hand side).
-//! [`FistaQp`] and [`AdmmQp`] solve it.
+//! [`FistaQp`], [`AdmmQp`] and [`ActiveSetQp`] solve it.
 #![allow(non_snake_case)]
 
+mod active_set;
 mod admm;
 mod condense;
 mod error;
@@ -29,6 +30,7 @@ mod settings;
 mod status;
 mod traits;
 
+pub use active_set::{ActiveSetQp, ActiveSetSettings};
 pub use admm::AdmmQp;
 pub use condense::{dense_reference, Condenser};
 pub use error::SetupError;

@@ -1,6 +1,6 @@
 //! The role every condensed solver plays, so that the NMPC driver is written once.
 
-use super::{AdmmQp, Condenser, FistaQp, SetupError, SolveInfo, WarmStart};
+use super::{ActiveSetQp, AdmmQp, Condenser, FistaQp, SetupError, SolveInfo, WarmStart};
 
 /// A condensed LTV-MPC QP solver with `NX` states and `NU` inputs: load a model, solve for an
 /// initial state and references. Implemented by [`FistaQp`], [`AdmmQp`] and the solvers that
@@ -20,7 +20,8 @@ pub trait LtvQp<const NX: usize, const NU: usize> {
     /// # Errors
     /// [`SetupError`] for wrong sizes or non-finite data.
     fn update_model(&mut self, a: &[f64], b: &[f64], c: &[f64]) -> Result<(), SetupError>;
-    /// As `update_model`, with `extra` (column-major `n x n`) added to the condensed Hessian.
+    /// As `update_model`, with `extra` (column-major `n x n`) added to the condensed Hessian
+    /// about the linearisation point `u_lin` (see [`Condenser::update_model_with_hessian`]).
     ///
     /// # Errors
     /// [`SetupError`] for wrong sizes, non-finite data or a Hessian that cannot be set up.
@@ -30,6 +31,7 @@ pub trait LtvQp<const NX: usize, const NU: usize> {
         b: &[f64],
         c: &[f64],
         extra: &[f64],
+        u_lin: &[f64],
     ) -> Result<(), SetupError>;
     /// Solves for `x0`, `refs` (`r_1..r_H`), `u_ref` and the input applied last.
     fn solve(
@@ -72,8 +74,9 @@ macro_rules! impl_ltv_qp {
                 b: &[f64],
                 c: &[f64],
                 extra: &[f64],
+                u_lin: &[f64],
             ) -> Result<(), SetupError> {
-                $t::update_model_with_hessian(self, a, b, c, extra)
+                $t::update_model_with_hessian(self, a, b, c, extra, u_lin)
             }
             fn solve(
                 &mut self,
@@ -97,3 +100,4 @@ macro_rules! impl_ltv_qp {
 
 impl_ltv_qp!(FistaQp);
 impl_ltv_qp!(AdmmQp);
+impl_ltv_qp!(ActiveSetQp);

@@ -16,7 +16,9 @@ use crate::solvers::{
     paper_input_set, realtime_admm_settings, UnicycleCorridorAdmm20, UnicycleFista20,
 };
 use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
-use agv_runtime::solver::{AdmmSettings, FistaSettings, LtvQp, SetupError, SolveStatus};
+use agv_runtime::solver::{
+    ActiveSetQp, ActiveSetSettings, AdmmSettings, LtvQp, SetupError, SolveStatus,
+};
 
 /// Settings of Algorithm 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +31,9 @@ pub struct SmoothingSettings {
     pub corridor_max_half_m: f64,
     /// SQP iterations per window.
     pub max_sqp_iter: usize,
+    /// Start each window's SQP from the previous window's inputs shifted by `H_u` (the
+    /// windows overlap by `H - H_u` stages) instead of from `u_ref`. Default true.
+    pub warm_start: bool,
 }
 
 impl Default for SmoothingSettings {
@@ -38,6 +43,7 @@ impl Default for SmoothingSettings {
             update_horizon: 10,
             corridor_max_half_m: 1.0,
             max_sqp_iter: 20,
+            warm_start: true,
         }
     }
 }
@@ -99,6 +105,8 @@ pub struct SmoothedPath {
     pub window_objectives: Vec<f64>,
     /// SQP iterations of every window.
     pub window_sqp_iterations: Vec<usize>,
+    /// QP iterations of every window (over all its SQP iterations).
+    pub window_qp_iterations: Vec<usize>,
     /// Outcome.
     pub status: SmoothStatus,
 }
@@ -237,11 +245,16 @@ fn run_windows<S: LtvQp<3, 2>>(
     let mut inputs = Vec::with_capacity(n - 1);
     let mut objectives = Vec::new();
     let mut sqp = Vec::new();
+    let mut qpit = Vec::new();
     let mut all_ok = true;
     let (mut k, mut z) = (0usize, refs_all[0]);
     let u_ref: Vec<f64> = (0..H).flat_map(|_| [settings.v_c, 0.0]).collect();
     let mut refs = vec![0.0; 3 * H];
     let mut dt = vec![0.0; H];
+    // Each window after the first starts from the previous one's inputs shifted by the
+    // stages kept (the windows overlap by H - H_u stages), the new tail at u_ref.
+    let mut guess = u_ref.clone();
+    let mut have_guess = false;
     let (mut qs, mut rs, mut ss) = (vec![1.0; H], vec![1.0; H], vec![1.0; H - 1]);
     while k < n - 1 {
         let hk = H.min(n - 1 - k);
@@ -257,10 +270,16 @@ fn run_windows<S: LtvQp<3, 2>>(
         }
         nmpc.qp_mut().set_stage_scales(&qs, &rs, &ss)?;
         set_corridor(nmpc, k, hk)?;
-        let info = nmpc.solve(&z, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+        let start = if have_guess && settings.warm_start {
+            NmpcStart::Given(&guess)
+        } else {
+            NmpcStart::Reference
+        };
+        let info = nmpc.solve(&z, &refs, &u_ref, &dt, None, start);
         all_ok &= info.status == SolveStatus::Solved;
         objectives.push(info.objective);
         sqp.push(info.sqp_iterations);
+        qpit.push(info.qp_iterations);
         let last = k + hk == n - 1;
         let keep = if last { hk } else { hu.min(hk) };
         let zs = nmpc.states();
@@ -269,6 +288,9 @@ fn run_windows<S: LtvQp<3, 2>>(
             states.push([zs[3 * (i + 1)], zs[3 * (i + 1) + 1], zs[3 * (i + 1) + 2]]);
             inputs.push([us[2 * i], us[2 * i + 1]]);
         }
+        guess[..2 * (H - keep)].copy_from_slice(&us[2 * keep..]);
+        guess[2 * (H - keep)..].copy_from_slice(&u_ref[2 * (H - keep)..]);
+        have_guess = info.status != SolveStatus::NumericalError;
         z = *states.last().expect("non-empty");
         k += keep;
     }
@@ -277,6 +299,7 @@ fn run_windows<S: LtvQp<3, 2>>(
         inputs,
         window_objectives: objectives,
         window_sqp_iterations: sqp,
+        window_qp_iterations: qpit,
         status: if all_ok {
             SmoothStatus::Smoothed
         } else {
@@ -310,8 +333,10 @@ fn check_settings(s: &SmoothingSettings) -> Result<(), SmoothingError> {
     Ok(())
 }
 
-/// Algorithm 1 without a map, on the generated FISTA solver, every window solved to
-/// convergence (tight tolerances: this is what reproduces IPOPT).
+/// Algorithm 1 without a map, every window solved to convergence by exact-Hessian SQP on
+/// the active-set QP solver (a KKT point of every QP to rounding; this is what reproduces
+/// IPOPT), each window warm-started from the previous one (see
+/// [`SmoothingSettings::warm_start`]).
 ///
 /// # Errors
 /// [`SmoothingError`] for a bad path or settings.
@@ -321,15 +346,11 @@ pub fn smooth_free(
 ) -> Result<SmoothedPath, SmoothingError> {
     check_settings(settings)?;
     let (refs, dt) = path_reference(path, settings.v_c)?;
-    let qp = UnicycleFista20::new(
+    let qp = ActiveSetQp::<3, 2>::new(
+        H,
         UnicycleFista20::default_weights(),
         &paper_input_set(H),
-        FistaSettings {
-            eps_abs: 1e-10,
-            max_iter: 20_000,
-            measure_time: false,
-            ..FistaSettings::default()
-        },
+        ActiveSetSettings::default(),
     )?;
     let mut nmpc = Nmpc::new(
         qp,
@@ -388,6 +409,7 @@ fn smooth_on_map_at(
         inputs: dt.iter().map(|_| [settings.v_c, 0.0]).collect(),
         window_objectives: Vec::new(),
         window_sqp_iterations: Vec::new(),
+        window_qp_iterations: Vec::new(),
         status: SmoothStatus::OriginalKept,
     };
     let mut boxes = Vec::with_capacity(refs.len());

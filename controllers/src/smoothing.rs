@@ -176,6 +176,8 @@ pub fn path_reference(
 
 const H: usize = UnicycleFista20::HORIZON;
 
+const OBJ_TOL: f64 = 1e-10;
+
 /// A convex free region per waypoint: an axis-aligned box of free inflated-grid cells grown
 /// from the waypoint's cell, as `[x_min, x_max, y_min, y_max]` of the cell centres the path
 /// may occupy.
@@ -357,6 +359,7 @@ pub fn smooth_free(
         NmpcSettings {
             max_sqp_iter: settings.max_sqp_iter,
             step_tol: 1e-8,
+            obj_tol: OBJ_TOL,
             exact_hessian: true,
             ..NmpcSettings::default()
         },

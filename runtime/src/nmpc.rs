@@ -28,6 +28,10 @@ pub struct NmpcSettings {
     pub max_sqp_iter: usize,
     /// Stop when the full QP step `||U_qp - U_k||_inf <= step_tol`. Default 1e-9.
     pub step_tol: f64,
+    /// Also stop when a full step (line-search factor 1) lowered the cost by at most
+    /// `obj_tol (1 + J)`: with Newton's quadratic convergence the remaining decrease is
+    /// then of the order of its square. 0 (the default) disables it.
+    pub obj_tol: f64,
     /// Backtracking on the nonlinear cost: the step `U_k + a (U_qp - U_k)`, `a = 1, 1/2, ...`,
     /// is taken at the first `a` that lowers `J` (every such point is feasible: the input set
     /// is convex). Default true.
@@ -46,6 +50,7 @@ impl Default for NmpcSettings {
             mode: NmpcMode::Sqp,
             max_sqp_iter: 20,
             step_tol: 1e-9,
+            obj_tol: 0.0,
             line_search: true,
             exact_hessian: false,
         }
@@ -122,6 +127,13 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                 name: "max_sqp_iter",
                 value: 0.0,
                 reason: "must be >= 1",
+            });
+        }
+        if !(settings.obj_tol.is_finite() && settings.obj_tol >= 0.0) {
+            return Err(SetupError::BadSetting {
+                name: "obj_tol",
+                value: settings.obj_tol,
+                reason: "must be finite and >= 0",
             });
         }
         if !(settings.step_tol.is_finite() && settings.step_tol >= 0.0) {
@@ -267,22 +279,26 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             self.lam[3 * i..3 * i + 3].copy_from_slice(&lam);
         }
         self.extra.fill(0.0);
-        for i in 1..h {
+        // The (w_j, w_k) entry sums a_i dt_j dt_k over the stages i > max(j, k): a suffix sum
+        // of a_i, filled at i = max(j, k) + 1 (O(H^2) instead of O(H^3)).
+        let mut sum_a = 0.0;
+        for i in (1..h).rev() {
             // Stage i (theta_i depends on w_0..w_{i-1}); stage 0's theta is fixed.
             let (th, v, t) = (self.z[3 * i + 2], self.u[2 * i], dt[i]);
             let (s, c) = th.sin_cos();
             let (lx, ly) = (self.lam[3 * (i + 1)], self.lam[3 * (i + 1) + 1]);
             let a_i = -t * v * (lx * c + ly * s);
             let b_i = t * (ly * c - lx * s);
+            sum_a += a_i;
+            let cm = 2 * (i - 1) + 1;
             let iv = 2 * i;
             for j in 0..i {
-                let gj = dt[j];
                 let cj = 2 * j + 1;
-                for k in 0..i {
-                    self.extra[(2 * k + 1) * n + cj] += a_i * gj * dt[k];
-                }
-                self.extra[iv * n + cj] += b_i * gj;
-                self.extra[cj * n + iv] += b_i * gj;
+                let ww = sum_a * dt[i - 1] * dt[j];
+                self.extra[cm * n + cj] = ww;
+                self.extra[cj * n + cm] = ww;
+                self.extra[iv * n + cj] = b_i * dt[j];
+                self.extra[cj * n + iv] = b_i * dt[j];
             }
         }
     }
@@ -350,6 +366,8 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
         self.rollout(z0, dt);
         let mut j_cur = self.cost(refs, u_ref, u_prev);
         for it in 0..max_it {
+            let j_before = j_cur;
+            let mut full_step = true;
             for i in 0..h {
                 let (th, v) = (self.z[3 * i + 2], self.u[2 * i]);
                 let (s, c) = th.sin_cos();
@@ -425,6 +443,7 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
                     rollout_into(z0, &self.u_cand, dt, &mut self.z_cand);
                     let jc = self.cost_of(&self.z_cand, &self.u_cand, refs, u_ref, u_prev);
                     if jc <= j_cur {
+                        full_step = alpha == 1.0;
                         j_cur = jc;
                         std::mem::swap(&mut self.u, &mut self.u_cand);
                         std::mem::swap(&mut self.z, &mut self.z_cand);
@@ -451,7 +470,10 @@ impl<S: LtvQp<3, 2>> Nmpc<S> {
             // A Gauss-Newton fallback lasts one iteration: near the solution the Newton model
             // is the one that converges quadratically.
             exact = want_exact;
-            if full <= self.settings.step_tol && qp_ok {
+            let small_decrease = full_step
+                && self.settings.obj_tol > 0.0
+                && j_before - j_cur <= self.settings.obj_tol * (1.0 + j_cur.abs());
+            if (full <= self.settings.step_tol || small_decrease) && qp_ok {
                 info.status = SolveStatus::Solved;
                 break;
             }

@@ -37,6 +37,10 @@ pub struct ActiveSetSettings {
     pub active_tol: f64,
     /// Multipliers above `-mult_tol (1 + ||grad||_inf)` count as non-negative. Default 1e-12.
     pub mult_tol: f64,
+    /// At a minimiser of the working set, drop the most negative multiplier of every stage
+    /// instead of only the most negative overall: fewer iterations when many stages leave
+    /// their bounds at once (each drop still gives a descent direction). Default true.
+    pub drop_per_stage: bool,
 }
 
 impl Default for ActiveSetSettings {
@@ -45,6 +49,7 @@ impl Default for ActiveSetSettings {
             max_iter: 400,
             active_tol: 1e-10,
             mult_tol: 1e-12,
+            drop_per_stage: true,
         }
     }
 }
@@ -351,16 +356,9 @@ impl<const NX: usize, const NU: usize> ActiveSetQp<NX, NU> {
             }
             if at_min {
                 // x minimises the QP on the working set: check the multipliers.
-                match self.most_negative_multiplier() {
-                    None => {
-                        status = SolveStatus::Solved;
-                        break;
-                    }
-                    Some(j) => {
-                        self.active[j] = false;
-                        let ok = self.stage_basis(j / m);
-                        debug_assert!(ok);
-                    }
+                if !self.drop_negative_multipliers() {
+                    status = SolveStatus::Solved;
+                    break;
                 }
             }
             // Reduced Hessian Z'PZ and gradient Z'g.
@@ -375,28 +373,41 @@ impl<const NX: usize, const NU: usize> ActiveSetQp<NX, NU> {
                 at_min = true;
                 continue;
             }
+            // Upper triangle, row-major: row offs[j] + b, column offs[i] + a for j <= i.
             let p = self.cond.hessian();
             for i in 0..h {
-                for a in 0..self.nfree[i] {
-                    let za = &self.basis[i][a];
-                    let ra = self.offs[i] + a;
-                    self.y[ra] = -dot(za, &self.g[i * NU..(i + 1) * NU]);
-                    for j in 0..=i {
-                        // P_ij (NU x NU block, rows of stage i, columns of stage j) times z_jb.
-                        for b in 0..self.nfree[j] {
-                            let zb = &self.basis[j][b];
-                            let mut s = 0.0;
-                            for c in 0..NU {
-                                let col = &p[(j * NU + c) * n + i * NU..(j * NU + c) * n + (i + 1) * NU];
-                                let mut t = 0.0;
-                                for r in 0..NU {
-                                    t += za[r] * col[r];
-                                }
-                                s += t * zb[c];
+                let nfi = self.nfree[i];
+                if nfi == 0 {
+                    continue;
+                }
+                let zi = self.basis[i];
+                let oi = self.offs[i];
+                for a in 0..nfi {
+                    self.y[oi + a] = -dot(&zi[a], &self.g[i * NU..(i + 1) * NU]);
+                }
+                for j in 0..=i {
+                    let nfj = self.nfree[j];
+                    if nfj == 0 {
+                        continue;
+                    }
+                    // T = P_ij Z_j' (NU x nfj), P_ij the block of rows i, columns j.
+                    let zj = &self.basis[j];
+                    let mut t = [[0.0; NU]; NU];
+                    for c in 0..NU {
+                        let col = &p[(j * NU + c) * n + i * NU..(j * NU + c) * n + (i + 1) * NU];
+                        for b in 0..nfj {
+                            let zc = zj[b][c];
+                            for r in 0..NU {
+                                t[b][r] += col[r] * zc;
                             }
-                            let cb = self.offs[j] + b;
-                            if cb <= ra {
-                                self.hr[ra * nf + cb] = s;
+                        }
+                    }
+                    let oj = self.offs[j];
+                    for b in 0..nfj {
+                        for a in 0..nfi {
+                            let (row, colx) = (oj + b, oi + a);
+                            if row <= colx {
+                                self.hr[row * nf + colx] = dot(&zi[a], &t[b]);
                             }
                         }
                     }
@@ -494,15 +505,36 @@ impl<const NX: usize, const NU: usize> ActiveSetQp<NX, NU> {
         }
     }
 
-    /// At a minimiser of the working set (gradient in `self.g`): the constraint of the most
-    /// negative multiplier, or `None` when all are non-negative (a KKT point).
-    fn most_negative_multiplier(&self) -> Option<usize> {
+    /// At a minimiser of the working set (gradient in `self.g`): drops the constraint of the
+    /// most negative multiplier (with `drop_per_stage`, that of every stage that has one);
+    /// false when all are non-negative (a KKT point).
+    fn drop_negative_multipliers(&mut self) -> bool {
         let h = self.cond.horizon();
+        let m = self.m;
+        let mut dropped = false;
+        if self.settings.drop_per_stage {
+            for i in 0..h {
+                if let Some(j) = self.most_negative_multiplier(i, i + 1) {
+                    self.active[j] = false;
+                    self.stage_basis(i);
+                    dropped = true;
+                }
+            }
+        } else if let Some(j) = self.most_negative_multiplier(0, h) {
+            self.active[j] = false;
+            self.stage_basis(j / m);
+            dropped = true;
+        }
+        dropped
+    }
+
+    /// The constraint of the most negative multiplier among stages `from..to`.
+    fn most_negative_multiplier(&self, from: usize, to: usize) -> Option<usize> {
         let m = self.m;
         let gmax = self.g.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
         let tol = self.settings.mult_tol * (1.0 + gmax);
         let mut worst = (-tol, None);
-        for i in 0..h {
+        for i in from..to {
             // Active rows of the stage, and the normal equations (A A') lam = -A g_i.
             let mut idx = [0usize; NU];
             let mut na = 0;
@@ -547,47 +579,57 @@ fn dot<const N: usize>(a: &[f64; N], b: &[f64]) -> f64 {
     s
 }
 
-/// In-place Cholesky of the lower triangle of a row-major `n x n` matrix; false when not
-/// positive definite.
+/// In-place Cholesky `A = U'U` of the upper triangle of a row-major `n x n` matrix
+/// (right-looking: the trailing updates are contiguous row sweeps); false when not positive
+/// definite (a pivot below `1e-12` of the largest diagonal entry).
 fn cholesky(a: &mut [f64], n: usize) -> bool {
+    let mut dmax = 0.0_f64;
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if !(d > 1e-14 * a[j * n + j].abs().max(1e-300)) || !d.is_finite() {
+        dmax = dmax.max(a[j * n + j]);
+    }
+    let floor = 1e-12 * dmax;
+    for j in 0..n {
+        let d = a[j * n + j];
+        if !(d > floor) || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
         a[j * n + j] = d;
         let inv = 1.0 / d;
+        for k in j + 1..n {
+            a[j * n + k] *= inv;
+        }
+        let (top, bottom) = a.split_at_mut((j + 1) * n);
+        let uj = &top[j * n..(j + 1) * n];
         for i in j + 1..n {
-            let (rj, ri) = (j * n, i * n);
-            let mut s = a[ri + j];
-            for k in 0..j {
-                s -= a[ri + k] * a[rj + k];
+            let f = uj[i];
+            let row = &mut bottom[(i - j - 1) * n + i..(i - j) * n];
+            for (x, u) in row.iter_mut().zip(&uj[i..n]) {
+                *x -= f * u;
             }
-            a[ri + j] = s * inv;
         }
     }
     true
 }
 
-/// Solves `L L' x = b` in place with the factor of [`cholesky`].
-fn chol_solve(l: &[f64], n: usize, b: &mut [f64]) {
+/// Solves `U'U x = b` in place with the factor of [`cholesky`].
+fn chol_solve(u: &[f64], n: usize, b: &mut [f64]) {
+    // U' y = b, column sweeps.
     for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
+        let yi = b[i] / u[i * n + i];
+        b[i] = yi;
+        let row = &u[i * n + i + 1..(i + 1) * n];
+        for (bk, r) in b[i + 1..n].iter_mut().zip(row) {
+            *bk -= r * yi;
         }
-        b[i] = s / l[i * n + i];
     }
+    // U x = y.
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
+            s -= u[i * n + k] * b[k];
         }
-        b[i] = s / l[i * n + i];
+        b[i] = s / u[i * n + i];
     }
 }
 

@@ -4,7 +4,9 @@
 use agv_controllers::solvers::{UnicycleCorridorAdmm20, UnicycleFista20};
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
-use agv_runtime::solver::{AdmmSettings, FistaSettings, InputSet, WarmStart};
+use agv_runtime::solver::{
+    ActiveSetQp, ActiveSetSettings, AdmmSettings, FistaSettings, InputSet, WarmStart,
+};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -86,6 +88,22 @@ fn no_allocation_in_update_and_solve() {
         NmpcSettings::default(),
     )
     .unwrap();
+    // The smoothing windows' solver: exact-Hessian SQP on the active-set QP.
+    let mut nmpc_as = Nmpc::new(
+        ActiveSetQp::<3, 2>::new(
+            H,
+            UnicycleFista20::default_weights(),
+            &set,
+            ActiveSetSettings::default(),
+        )
+        .unwrap(),
+        NmpcSettings {
+            exact_hessian: true,
+            obj_tol: 1e-10,
+            ..NmpcSettings::default()
+        },
+    )
+    .unwrap();
     let refs: [[f64; 3]; H] =
         std::array::from_fn(|i| [0.02 * (i + 1) as f64, 0.001 * i as f64, 0.01 * i as f64]);
     let u_ref = [[0.4, 0.25]; H];
@@ -122,6 +140,20 @@ fn no_allocation_in_update_and_solve() {
                 &dt,
                 None,
                 NmpcStart::Shifted,
+            );
+            assert!(info.objective.is_finite());
+            let start = if k % 20 == 0 {
+                NmpcStart::Reference
+            } else {
+                NmpcStart::Given(&u_ref_flat)
+            };
+            let info = nmpc_as.solve(
+                &[0.05, -0.03, 0.05],
+                &refs_flat,
+                &u_ref_flat,
+                &dt,
+                None,
+                start,
             );
             assert!(info.objective.is_finite());
         }

@@ -2,7 +2,9 @@
 //! iterations and wall time, and the cost of one model update and one QP iteration.
 //! `cargo run --release -p agv-controllers --example prof_smooth`
 
-use agv_controllers::smoothing::{anchor_rough_path, path_reference, smooth_free, SmoothingSettings};
+use agv_controllers::smoothing::{
+    anchor_rough_path, path_reference, smooth_free, SmoothingSettings,
+};
 use agv_controllers::solvers::{paper_input_set, UnicycleFista20};
 use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
 use agv_runtime::solver::{ActiveSetQp, ActiveSetSettings, FistaSettings, LtvQp};
@@ -10,7 +12,14 @@ use std::time::Instant;
 
 fn main() {
     let path = anchor_rough_path();
-    let set = SmoothingSettings::default();
+    let sqp_cap: usize = std::env::var("SQP_CAP")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
+    let set = SmoothingSettings {
+        max_sqp_iter: sqp_cap,
+        ..SmoothingSettings::default()
+    };
     let reps = 20;
     if std::env::args().nth(1).as_deref() == Some("loop") {
         // For `perf record`: smooth_free only.
@@ -26,7 +35,7 @@ fn main() {
     }
     let s = s.unwrap();
     println!(
-        "smooth_free: {:.3} ms per call, sum {:.7}, SQP {:?} = {}, QP {:?} = {}",
+        "smooth_free: {:.3} ms per call, sum {:.9}, SQP {:?} = {}, QP {:?} = {}",
         t0.elapsed().as_secs_f64() * 1e3 / reps as f64,
         s.objective_sum(),
         s.window_sqp_iterations,
@@ -59,7 +68,10 @@ fn main() {
     )
     .unwrap();
     let (tot_sqp, tot_qp, tot_t) = windows(&mut nmpc, &refs_all, &dt_all, true);
-    println!("FISTA total: {tot_sqp} SQP, {tot_qp} QP iterations, {:.3} ms", tot_t * 1e3);
+    println!(
+        "FISTA total: {tot_sqp} SQP, {tot_qp} QP iterations, {:.3} ms",
+        tot_t * 1e3
+    );
     // Unit costs: one model update (condense + scaling + power iteration) and one QP solve.
     let (a, b, c) = {
         let mut a = vec![0.0; 9 * h];
@@ -137,15 +149,17 @@ fn windows<S: LtvQp<3, 2>>(
         let t = Instant::now();
         let info = nmpc.solve(&z, &refs, &u_ref, &dt, None, NmpcStart::Reference);
         let el = t.elapsed().as_secs_f64();
-        if print { println!(
-            "window k={k:3}: {:?} SQP {:2} QP it {:6} ({:6.0}/SQP) J {:.9} {:.3} ms",
-            info.status,
-            info.sqp_iterations,
-            info.qp_iterations,
-            info.qp_iterations as f64 / info.sqp_iterations as f64,
-            info.objective,
-            el * 1e3
-        ); }
+        if print {
+            println!(
+                "window k={k:3}: {:?} SQP {:2} QP it {:6} ({:6.0}/SQP) J {:.9} {:.3} ms",
+                info.status,
+                info.sqp_iterations,
+                info.qp_iterations,
+                info.qp_iterations as f64 / info.sqp_iterations as f64,
+                info.objective,
+                el * 1e3
+            );
+        }
         tot_sqp += info.sqp_iterations;
         tot_qp += info.qp_iterations;
         tot_t += el;

@@ -60,7 +60,13 @@ impl ActiveSetSettings {
     /// # Errors
     /// [`SetupError::BadSetting`] naming the first field out of range.
     pub fn validate(&self) -> Result<(), SetupError> {
-        let bad = |name, value, reason| Err(SetupError::BadSetting { name, value, reason });
+        let bad = |name, value, reason| {
+            Err(SetupError::BadSetting {
+                name,
+                value,
+                reason,
+            })
+        };
         if self.max_iter == 0 {
             return bad("max_iter", 0.0, "must be >= 1");
         }
@@ -512,15 +518,17 @@ impl<const NX: usize, const NU: usize> ActiveSetQp<NX, NU> {
         let h = self.cond.horizon();
         let m = self.m;
         let mut dropped = false;
+        let gmax = self.g.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+        let tol = self.settings.mult_tol * (1.0 + gmax);
         if self.settings.drop_per_stage {
             for i in 0..h {
-                if let Some(j) = self.most_negative_multiplier(i, i + 1) {
+                if let Some(j) = self.most_negative_multiplier(i, i + 1, tol) {
                     self.active[j] = false;
                     self.stage_basis(i);
                     dropped = true;
                 }
             }
-        } else if let Some(j) = self.most_negative_multiplier(0, h) {
+        } else if let Some(j) = self.most_negative_multiplier(0, h, tol) {
             self.active[j] = false;
             self.stage_basis(j / m);
             dropped = true;
@@ -528,11 +536,9 @@ impl<const NX: usize, const NU: usize> ActiveSetQp<NX, NU> {
         dropped
     }
 
-    /// The constraint of the most negative multiplier among stages `from..to`.
-    fn most_negative_multiplier(&self, from: usize, to: usize) -> Option<usize> {
+    /// The constraint of the most negative multiplier (below `-tol`) among stages `from..to`.
+    fn most_negative_multiplier(&self, from: usize, to: usize, tol: f64) -> Option<usize> {
         let m = self.m;
-        let gmax = self.g.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-        let tol = self.settings.mult_tol * (1.0 + gmax);
         let mut worst = (-tol, None);
         for i in from..to {
             // Active rows of the stage, and the normal equations (A A') lam = -A g_i.
@@ -712,7 +718,11 @@ mod tests {
                 refs.extend_from_slice(&[x, y, th]);
             }
             let ur: Vec<f64> = (0..h).flat_map(|_| [0.4, 0.0]).collect();
-            let x0 = [0.0, rng.random_range(-0.1..0.1), rng.random_range(-0.3..0.3)];
+            let x0 = [
+                0.0,
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.3..0.3),
+            ];
             asq.update_model(&a, &b, &c).unwrap();
             fq.update_model(&a, &b, &c).unwrap();
             let ia = asq.solve(&x0, &refs, &ur, None, WarmStart::Cold);
@@ -729,7 +739,11 @@ mod tests {
             // Warm from its own solution: no working-set change.
             let again = asq.solve(&x0, &refs, &ur, None, WarmStart::Previous);
             assert_eq!(again.status, SolveStatus::Solved);
-            assert!(again.iterations <= 2, "{} iterations warm", again.iterations);
+            assert!(
+                again.iterations <= 2,
+                "{} iterations warm",
+                again.iterations
+            );
         }
     }
 }

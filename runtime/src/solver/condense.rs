@@ -204,18 +204,17 @@ impl<const NX: usize, const NU: usize> Condenser<NX, NU> {
         check_len("extra Hessian", extra, n * n)?;
         check_len("linearisation point", u_lin, n)?;
         check_finite("linearisation point", u_lin)?;
-        // Finiteness of `extra` checked in the same pass as the addition (0 * x is NaN
-        // exactly when x is not finite); on failure the model is left unset.
-        let mut nan = 0.0;
-        for e in extra {
-            nan += 0.0 * e;
-        }
-        if !nan.is_finite() {
-            check_finite("extra Hessian", extra)?;
-        }
         self.update_model(a, b, c)?;
+        // Finiteness of `extra` checked in the same pass as the addition; on failure the
+        // model is left unset.
+        let mut bad = false;
         for (p, e) in self.p.iter_mut().zip(extra) {
             *p += e;
+            bad |= !e.is_finite();
+        }
+        if bad {
+            self.model_set = false;
+            check_finite("extra Hessian", extra)?;
         }
         super::kernels::symv(extra, u_lin, &mut self.hess_shift);
         self.hess_shift_c0 = 0.5

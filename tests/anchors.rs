@@ -149,9 +149,11 @@ fn smoothing_matches_ipopt_window_objectives() {
     let sum = s.objective_sum();
     let rel = (sum - 36.9149782) / 36.9149782;
     eprintln!("sum of window objectives {sum:.7} ({rel:+.2e} relative to IPOPT's 36.9149782)");
-    // The issue asks for 1e-4; we measure -1.9e-4 because IPOPT's interior-point windows keep
-    // v strictly below its bound and lag (see smoothing_windows_from_ipopt_states_match_ipopt:
-    // started from IPOPT's own states our windows agree with IPOPT's). Held at 2.5e-4.
+    // The issue asks for 1e-4; we measure -2.14e-4 (every window converged; -1.93e-4 before
+    // the exact-Hessian gradient fix, when 8 windows stopped at the SQP cap) because IPOPT's
+    // interior-point windows keep v strictly below its bound and lag (see
+    // smoothing_windows_from_ipopt_states_match_ipopt: started from IPOPT's own states our
+    // windows agree with IPOPT's). Held at 2.5e-4.
     assert!(
         rel.abs() < 2.5e-4,
         "sum of window objectives {sum} is {rel:e} relative from IPOPT's"

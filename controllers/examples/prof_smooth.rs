@@ -21,6 +21,10 @@ fn main() {
         ..SmoothingSettings::default()
     };
     let reps = 20;
+    if std::env::args().nth(1).as_deref() == Some("map") {
+        on_map();
+        return;
+    }
     if std::env::args().nth(1).as_deref() == Some("loop") {
         // For `perf record`: smooth_free only.
         for _ in 0..500 {
@@ -169,4 +173,36 @@ fn windows<S: LtvQp<3, 2>>(
         k += keep;
     }
     (tot_sqp, tot_qp, tot_t)
+}
+
+/// `smooth_on_map` on the paper map's 20 seeded pairs of `tests/smoothing_maps.rs` (twice).
+fn on_map() {
+    use agv_controllers::astar;
+    use agv_controllers::smoothing::{smooth_on_map, SmoothStatus};
+    use agv_controllers::warehouse;
+    let grid = warehouse::paper_map()
+        .inflate(warehouse::PAPER_INFLATION_M)
+        .unwrap();
+    let paths: Vec<_> = astar::random_pairs(&grid, 20, 11, 1.0)
+        .into_iter()
+        .map(|(s, g)| astar::plan(&grid, s, g).unwrap().points)
+        .filter(|p| p.len() >= 2)
+        .collect();
+    let wp: usize = paths.iter().map(|p| p.len()).sum();
+    for _ in 0..2 {
+        let set = SmoothingSettings::default();
+        let t = Instant::now();
+        let (mut ok, mut sqp, mut qp) = (0, 0, 0);
+        for p in &paths {
+            let s = smooth_on_map(p, &grid, &set).unwrap();
+            ok += usize::from(s.status != SmoothStatus::OriginalKept);
+            sqp += s.window_sqp_iterations.iter().sum::<usize>();
+            qp += s.window_qp_iterations.iter().sum::<usize>();
+        }
+        println!(
+            "smooth_on_map, paper map, {} paths, {wp} waypoints: {:.1} ms, {ok} smoothed, {sqp} SQP, {qp} ADMM iterations",
+            paths.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+    }
 }

@@ -31,8 +31,11 @@ pub struct SmoothingSettings {
     pub corridor_max_half_m: f64,
     /// SQP iterations per window.
     pub max_sqp_iter: usize,
-    /// Start each window's SQP from the previous window's inputs shifted by `H_u` (the
-    /// windows overlap by `H - H_u` stages) instead of from `u_ref`. Default true.
+    /// [`smooth_free`]: start each window's SQP from the previous window's inputs shifted by
+    /// `H_u` (the windows overlap by `H - H_u` stages) instead of from `u_ref`. Default true.
+    /// [`smooth_on_map`] always starts from `u_ref`: on the paper map's 20 seeded pairs the
+    /// warm start cost its ADMM 18 % more iterations (443 805 against 375 045) for the same
+    /// 20 smoothed paths.
     pub warm_start: bool,
 }
 
@@ -239,6 +242,7 @@ fn run_windows<S: LtvQp<3, 2>>(
     refs_all: &[[f64; 3]],
     dt_all: &[f64],
     settings: &SmoothingSettings,
+    warm_start: bool,
     mut set_corridor: impl FnMut(&mut Nmpc<S>, usize, usize) -> Result<(), SetupError>,
 ) -> Result<SmoothedPath, SmoothingError> {
     let n = refs_all.len();
@@ -272,7 +276,7 @@ fn run_windows<S: LtvQp<3, 2>>(
         }
         nmpc.qp_mut().set_stage_scales(&qs, &rs, &ss)?;
         set_corridor(nmpc, k, hk)?;
-        let start = if have_guess && settings.warm_start {
+        let start = if have_guess && warm_start {
             NmpcStart::Given(&guess)
         } else {
             NmpcStart::Reference
@@ -364,7 +368,14 @@ pub fn smooth_free(
             ..NmpcSettings::default()
         },
     )?;
-    run_windows(&mut nmpc, &refs, &dt, settings, |_, _, _| Ok(()))
+    run_windows(
+        &mut nmpc,
+        &refs,
+        &dt,
+        settings,
+        settings.warm_start,
+        |_, _, _| Ok(()),
+    )
 }
 
 /// Algorithm 1 with corridor constraints from the inflated grid (ADMM with 4 state rows per
@@ -458,7 +469,7 @@ fn smooth_on_map_at(
         [0.0, -1.0, 0.0],
     ]; H];
     let mut bounds = [[f64::INFINITY; 4]; H];
-    let out = run_windows(&mut nmpc, &refs, &dt, settings, |nm, k, hk| {
+    let out = run_windows(&mut nmpc, &refs, &dt, settings, false, |nm, k, hk| {
         for (i, b) in bounds.iter_mut().enumerate() {
             *b = if i < hk {
                 let bx = boxes[k + 1 + i];

@@ -92,6 +92,15 @@ impl Load {
         }
     }
 
+    /// A label for captions: `0 kg`, `60 kg`, `case 2`, or the payload with `+ f_e, tau_e`.
+    pub fn label(&self) -> String {
+        match *self {
+            Load::Payload { mass_kg } => format!("{} kg", mass_kg.round() as i64),
+            Load::Case2 => "case 2".to_string(),
+            Load::Custom { mass_kg, .. } => format!("{} kg + f_e, tau_e", mass_kg.round() as i64),
+        }
+    }
+
     /// The payload mass (kg).
     pub fn payload_kg(&self, params: &VehicleParams) -> f64 {
         match *self {
@@ -633,6 +642,7 @@ pub fn run_hierarchy_with(
                 }
             }
         }
+        r
     };
     let (mut violations, mut non_finite, mut max_torque) = (0, 0, 0.0f64);
     let mut max_input = 0.0f64;
@@ -646,7 +656,8 @@ pub fn run_hierarchy_with(
         }
         for j in 0..LOW_TICKS {
             let tj = t + j as f64 * LOW_TICK_S;
-            score(tj, &out.poses[j], &mut best);
+            // The reference sample scored against is the one logged.
+            let r = score(tj, &out.poses[j], &mut best);
             for (x, tq) in out.torques[j].into_iter().zip(out.wheel_torques[j]) {
                 if x.is_finite() && tq.is_finite() {
                     max_input = max_input.max(x.abs());
@@ -655,7 +666,6 @@ pub fn run_hierarchy_with(
                     non_finite += 1;
                 }
             }
-            let r = tr.sample_at(tj);
             log.push(HierarchyLogRow {
                 t: tj,
                 pose: out.poses[j],

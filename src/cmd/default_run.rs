@@ -12,7 +12,7 @@
 //! SVG and PNG ([`crate::report::figures`]), and CSV logs of every run.
 
 use super::plan::plan_poses;
-use super::CliError;
+use super::{write_file, CliError};
 use crate::report::{self, figures, figures::FigureData};
 use agv_controllers::dynamics::{
     run_case_traced, write_trace_csv, Case, CommandProfile, ExperimentSettings,
@@ -34,19 +34,6 @@ fn internal(e: impl std::fmt::Display) -> CliError {
 
 fn yes(b: bool) -> String {
     if b { "yes" } else { "no" }.to_string()
-}
-
-/// Writes `out/name` through `f` with a buffered writer.
-fn write_file(
-    out: &Path,
-    name: &str,
-    f: impl FnOnce(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> Result<(), CliError> {
-    let path = out.join(name);
-    let file = std::fs::File::create(&path)
-        .map_err(|e| CliError::Input(format!("{}: {e}", path.display())))?;
-    f(std::io::BufWriter::new(file))
-        .map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
 }
 
 /// Runs the default scenario, writing into `out`.
@@ -236,9 +223,8 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         write_file(out, &format!("{key}.csv"), |w| r.write_csv(w))?;
         tracing::info!(run = key.as_str(), e_max = e.max, "hierarchy run");
         if motors {
-            let label = format!("{}kg", load.payload_kg(&hs.params).round() as i64);
             motor_runs.push(figures::HierarchyRun {
-                label: label.replace("kg", " kg"),
+                label: load.label(),
                 report: r,
                 voltage: true,
             });

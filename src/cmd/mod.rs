@@ -39,6 +39,23 @@ pub fn default_run(out: &std::path::Path) -> Result<(), CliError> {
     default_run::run(out)
 }
 
+/// Writes `dir/name` through `f` with a buffered writer: a file that cannot be created is bad
+/// input (`--out`), a failed write an internal error.
+///
+/// # Errors
+/// As above, naming the path.
+pub fn write_file(
+    dir: &std::path::Path,
+    name: &str,
+    f: impl FnOnce(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<(), CliError> {
+    let path = dir.join(name);
+    let file = std::fs::File::create(&path)
+        .map_err(|e| CliError::Input(format!("--out: {}: {e}", path.display())))?;
+    f(std::io::BufWriter::new(file))
+        .map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
+}
+
 /// A spinner on stderr for a run of unknown length (hidden when stderr is not a terminal);
 /// `finish_and_clear` it when done.
 pub fn spinner(what: &str) -> indicatif::ProgressBar {

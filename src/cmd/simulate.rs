@@ -133,15 +133,6 @@ pub fn run(a: Args) -> Result<(), CliError> {
     std::fs::create_dir_all(&a.out)
         .map_err(|e| CliError::Input(format!("--out {}: {e}", a.out.display())))?;
     let plan = plan_scenario(&scenario.map, &scenario.poses, &settings).map_err(planning_error)?;
-    let write = |name: String,
-                 f: &dyn Fn(std::io::BufWriter<std::fs::File>) -> std::io::Result<()>|
-     -> Result<(), CliError> {
-        let path = a.out.join(&name);
-        let file = std::fs::File::create(&path)
-            .map_err(|e| CliError::Input(format!("--out: {}: {e}", path.display())))?;
-        f(std::io::BufWriter::new(file))
-            .map_err(|e| CliError::Internal(format!("{}: {e}", path.display())))
-    };
     let progress = super::progress_bar(7 + loads.len() as u64, "kinematic runs");
     let mut kept_runs = Vec::new();
     let mut groups = Vec::new();
@@ -151,11 +142,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
             let run = run_scheme(&plan, scheme, settings)
                 .map_err(|e| CliError::Internal(e.to_string()))?;
             let r = &run.report;
-            write(format!("{prefix}{}.csv", scheme.as_str()), &|w| {
+            super::write_file(&a.out, &format!("{prefix}{}.csv", scheme.as_str()), |w| {
                 r.write_csv(w)
             })?;
             if prefix.is_empty() {
-                write(format!("{}_reference.csv", scheme.as_str()), &|w| {
+                super::write_file(&a.out, &format!("{}_reference.csv", scheme.as_str()), |w| {
                     plan.reference(scheme).write_csv(w)
                 })?;
             }
@@ -212,7 +203,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         };
         let r = run_hierarchy_with(&plan, &hs).map_err(|e| CliError::Internal(e.to_string()))?;
         let name = load.scheme_key();
-        write(format!("{name}.csv"), &|w| r.write_csv(w))?;
+        super::write_file(&a.out, &format!("{name}.csv"), |w| r.write_csv(w))?;
         tracing::info!(run = name.as_str(), e_max = r.position.max, "hierarchy run");
         let mut entry = stats(&r.position);
         if let Value::Object(o) = &mut entry {
@@ -229,10 +220,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         if let Value::Object(m) = &mut schemes {
             m.insert(name, entry);
         }
-        let label = match load {
-            Load::Case2 => "case 2".to_string(),
-            _ => format!("{} kg", load.payload_kg(&hs.params).round() as i64),
-        };
+        let label = load.label();
         hier_runs.push(HierarchyRun {
             label,
             report: r,

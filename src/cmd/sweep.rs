@@ -17,7 +17,6 @@
 use super::CliError;
 use crate::report::plot::{self, chart, headroom, legend, line, range_of, render, PALETTE};
 use agv_controllers::hierarchy::{run_hierarchy_with, HierarchyReport, HierarchySettings, Load};
-use agv_controllers::scenario::PlannedScenario;
 use agv_controllers::scenario_file::Scenario;
 use agv_runtime::plant::{Actuation, Payload, VehicleParams};
 use plotters::coord::Shift;
@@ -211,7 +210,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         None if base.actuation == Actuation::DcMotor => "voltage",
         None => "torque",
     };
-    write_outputs(&a, drive, &plan, &runs)
+    write_outputs(&a, drive, &runs)
 }
 
 /// One (payload, disturbance) combination over its seeds.
@@ -243,12 +242,7 @@ fn summarise(runs: &[Run], m: f64, f: f64) -> Group {
     }
 }
 
-fn write_outputs(
-    a: &Args,
-    drive: &str,
-    _plan: &PlannedScenario,
-    runs: &[Run],
-) -> Result<(), CliError> {
+fn write_outputs(a: &Args, drive: &str, runs: &[Run]) -> Result<(), CliError> {
     let io = |e: std::io::Error| CliError::Internal(format!("{}: {e}", a.out.display()));
     let mut csv =
         std::io::BufWriter::new(std::fs::File::create(a.out.join("sweep.csv")).map_err(io)?);

@@ -515,6 +515,56 @@ where
     Ok(())
 }
 
+/// One series of a dynamic-control panel: which trace (RESO or PID), what it plots of a row
+/// on channel `ch`, and how.
+struct TraceSeries {
+    pid: bool,
+    value: fn(&TraceRow, usize) -> f64,
+    color: RGBColor,
+    width: u32,
+    dashed: bool,
+    label: &'static str,
+}
+
+/// Figs. 8 and 9: one row of panels per case, one column per channel (`v`, `omega`), each
+/// drawing `series` of the case's traces.
+fn case_grid<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    d: &FigureData<'_>,
+    fig: u32,
+    channels: [(&str, &str); 2],
+    series: &[TraceSeries],
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let areas = root.split_evenly((d.dynamics.len(), 2));
+    for (k, (case, reso, pid)) in d.dynamics.iter().enumerate() {
+        let trace = |s: &TraceSeries| if s.pid { pid } else { reso };
+        for (ch, (name, unit)) in channels.into_iter().enumerate() {
+            let t_max = reso.last().map_or(1.0, |r| r.t_s);
+            let values = series
+                .iter()
+                .flat_map(|s| trace(s).iter().map(move |r| (s.value)(r, ch)));
+            let y = headroom(range_of(values, 0.08));
+            let panel = char::from(b'a' + k as u8);
+            let cap = format!("Fig. {fig}({panel}) case {case}: {name}");
+            let unit = format!("{name} ({unit})");
+            let mut c = chart(&areas[2 * k + ch], &cap, 0.0..t_max, y, "t (s)", &unit)?;
+            for s in series {
+                let pts = trace(s).iter().map(|r| (r.t_s, (s.value)(r, ch)));
+                if s.dashed {
+                    dashed(&mut c, pts, s.color, s.width, s.label)?;
+                } else {
+                    line(&mut c, pts, s.color, s.width, s.label)?;
+                }
+            }
+            legend(&mut c, SeriesLabelPosition::UpperRight)?;
+        }
+    }
+    Ok(())
+}
+
 fn fig08<'a, DB: DrawingBackend + 'a>(
     root: &'a DrawingArea<DB, Shift>,
     d: &FigureData<'_>,
@@ -522,54 +572,33 @@ fn fig08<'a, DB: DrawingBackend + 'a>(
 where
     DB::ErrorType: 'static,
 {
-    let areas = root.split_evenly((d.dynamics.len(), 2));
-    for (k, (case, reso, pid)) in d.dynamics.iter().enumerate() {
-        for (ch, (name, unit)) in [("v", "m/s"), ("omega", "rad/s")].into_iter().enumerate() {
-            let area = &areas[2 * k + ch];
-            let t_max = reso.last().map_or(1.0, |r| r.t_s);
-            let y = headroom(range_of(
-                reso.iter()
-                    .chain(pid.iter())
-                    .flat_map(|r| [r.reference[ch], r.velocity[ch]]),
-                0.08,
-            ));
-            let cap = format!(
-                "Fig. 8({}) case {case}: {name}",
-                if k == 0 { 'a' } else { 'b' }
-            );
-            let mut c = chart(
-                area,
-                &cap,
-                0.0..t_max,
-                y,
-                "t (s)",
-                &format!("{name} ({unit})"),
-            )?;
-            dashed(
-                &mut c,
-                reso.iter().map(|r| (r.t_s, r.reference[ch])),
-                PALETTE[0],
-                2,
-                "command",
-            )?;
-            line(
-                &mut c,
-                pid.iter().map(|r| (r.t_s, r.velocity[ch])),
-                PALETTE[2],
-                1,
-                "PID",
-            )?;
-            line(
-                &mut c,
-                reso.iter().map(|r| (r.t_s, r.velocity[ch])),
-                PALETTE[1],
-                2,
-                "RESO",
-            )?;
-            legend(&mut c, SeriesLabelPosition::UpperRight)?;
-        }
-    }
-    Ok(())
+    let series = [
+        TraceSeries {
+            pid: false,
+            value: |r, ch| r.reference[ch],
+            color: PALETTE[0],
+            width: 2,
+            dashed: true,
+            label: "command",
+        },
+        TraceSeries {
+            pid: true,
+            value: |r, ch| r.velocity[ch],
+            color: PALETTE[2],
+            width: 1,
+            dashed: false,
+            label: "PID",
+        },
+        TraceSeries {
+            pid: false,
+            value: |r, ch| r.velocity[ch],
+            color: PALETTE[1],
+            width: 2,
+            dashed: false,
+            label: "RESO",
+        },
+    ];
+    case_grid(root, d, 8, [("v", "m/s"), ("omega", "rad/s")], &series)
 }
 
 fn fig09<'a, DB: DrawingBackend + 'a>(
@@ -579,48 +608,31 @@ fn fig09<'a, DB: DrawingBackend + 'a>(
 where
     DB::ErrorType: 'static,
 {
-    let areas = root.split_evenly((d.dynamics.len(), 2));
-    for (k, (case, reso, _)) in d.dynamics.iter().enumerate() {
-        for (ch, (name, unit)) in [("d_v", "m/s^2"), ("d_omega", "rad/s^2")]
-            .into_iter()
-            .enumerate()
-        {
-            let area = &areas[2 * k + ch];
-            let t_max = reso.last().map_or(1.0, |r| r.t_s);
-            let y = headroom(range_of(
-                reso.iter().flat_map(|r| [r.d[ch], r.d_hat[ch]]),
-                0.08,
-            ));
-            let cap = format!(
-                "Fig. 9({}) case {case}: {name}",
-                if k == 0 { 'a' } else { 'b' }
-            );
-            let mut c = chart(
-                area,
-                &cap,
-                0.0..t_max,
-                y,
-                "t (s)",
-                &format!("{name} ({unit})"),
-            )?;
-            line(
-                &mut c,
-                reso.iter().map(|r| (r.t_s, r.d_hat[ch])),
-                PALETTE[1],
-                1,
-                "RESO estimate",
-            )?;
-            line(
-                &mut c,
-                reso.iter().map(|r| (r.t_s, r.d[ch])),
-                PALETTE[0],
-                1,
-                "true total uncertainty",
-            )?;
-            legend(&mut c, SeriesLabelPosition::UpperRight)?;
-        }
-    }
-    Ok(())
+    let series = [
+        TraceSeries {
+            pid: false,
+            value: |r, ch| r.d_hat[ch],
+            color: PALETTE[1],
+            width: 1,
+            dashed: false,
+            label: "RESO estimate",
+        },
+        TraceSeries {
+            pid: false,
+            value: |r, ch| r.d[ch],
+            color: PALETTE[0],
+            width: 1,
+            dashed: false,
+            label: "true total uncertainty",
+        },
+    ];
+    case_grid(
+        root,
+        d,
+        9,
+        [("d_v", "m/s^2"), ("d_omega", "rad/s^2")],
+        &series,
+    )
 }
 
 fn fig11<'a, DB: DrawingBackend + 'a>(

@@ -17,6 +17,8 @@
 
 pub mod limits;
 pub mod observer;
+pub mod real;
+pub mod setting;
 
 #[cfg(feature = "std")]
 pub mod nmpc;

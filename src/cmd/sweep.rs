@@ -9,7 +9,8 @@
 //! seeded, so the results do not depend on `--jobs` or on the order rayon runs them in.
 //!
 //! Writes `DIR/sweep.csv` (one row per run:
-//! `payload_kg,disturbance,seed,e_max,e_mean,e_rmse,cross_track_max,goals_reached,collision_free,max_wheel_input,fallbacks`),
+//! `payload_kg,disturbance,seed,e_max,e_mean,e_rmse,cross_track_max,goals_reached,collision_free,max_wheel_input,fallbacks,max_v,max_omega,max_diamond`, the last three the true
+//! vehicle's peaks at 1 kHz: m/s, rad/s, and `|v| + k_vw |omega|` in m/s),
 //! `DIR/summary.json` (per payload and disturbance over the seeds: `e_max` and `e_mean` as
 //! `{"mean", "max"}`, `goals_reached` as a count) and `DIR/sweep_error_vs_payload.{svg,png}`,
 //! and prints the summary table.
@@ -245,12 +246,12 @@ fn summarise(runs: &[Run], m: f64, f: f64) -> Group {
 
 fn write_outputs(a: &Args, drive: &str, runs: &[Run]) -> Result<(), CliError> {
     super::write_file(&a.out, "sweep.csv", |csv| {
-        writeln!(csv, "payload_kg,disturbance,seed,e_max,e_mean,e_rmse,cross_track_max,goals_reached,collision_free,max_wheel_input,fallbacks")?;
+        writeln!(csv, "payload_kg,disturbance,seed,e_max,e_mean,e_rmse,cross_track_max,goals_reached,collision_free,max_wheel_input,fallbacks,max_v,max_omega,max_diamond")?;
         for r in runs {
             let p = &r.report;
             writeln!(
                 csv,
-                "{},{},{},{:.6},{:.6},{:.6},{:.6},{},{},{:.4},{}",
+                "{},{},{},{:.6},{:.6},{:.6},{:.6},{},{},{:.4},{},{:.6},{:.6},{:.6}",
                 r.payload_kg,
                 r.disturbance,
                 r.seed,
@@ -261,7 +262,10 @@ fn write_outputs(a: &Args, drive: &str, runs: &[Run]) -> Result<(), CliError> {
                 u8::from(p.goals_reached()),
                 u8::from(p.collision_free),
                 p.max_wheel_input,
-                p.fallbacks
+                p.fallbacks,
+                p.max_velocity[0],
+                p.max_velocity[1],
+                p.max_diamond
             )?;
         }
         Ok(())
@@ -305,7 +309,10 @@ fn write_outputs(a: &Args, drive: &str, runs: &[Run]) -> Result<(), CliError> {
     }
     let summary = json!({"scenario": a.scenario, "drive": drive, "seeds": a.seeds, "groups": groups,
         "all_goals_reached": runs.iter().all(|r| r.report.goals_reached()),
-        "all_collision_free": runs.iter().all(|r| r.report.collision_free)});
+        "all_collision_free": runs.iter().all(|r| r.report.collision_free),
+        "max_v": runs.iter().map(|r| r.report.max_velocity[0]).fold(0.0, f64::max),
+        "max_omega": runs.iter().map(|r| r.report.max_velocity[1]).fold(0.0, f64::max),
+        "max_diamond": runs.iter().map(|r| r.report.max_diamond).fold(0.0, f64::max)});
     let plot = || -> Result<(), Box<dyn std::error::Error>> {
         render!(
             a.out,

@@ -24,7 +24,9 @@ use super::supervisor::{Supervisor, SupervisorSettings, TickFacts};
 use super::tracker::Tracker;
 use super::tracking::{TrackingError, TrackingMpc, TrackingSettings};
 use crate::planning::velocity::{Trajectory, TrajectorySample, VelocitySettings};
-use agv_runtime::observer::{ResoController, ResoError, ResoSettings, SampleStatus};
+use agv_runtime::observer::{
+    PayloadAdaptation, ResoController, ResoError, ResoSettings, SampleStatus, VelocityEnvelope,
+};
 use agv_runtime::setting::{positive, BadSetting};
 use agv_runtime::vehicle::{Actuation, VehicleParams, WheelInput};
 
@@ -34,6 +36,18 @@ pub const HIGH_TICK_S: f64 = 0.05;
 pub const LOW_TICKS: usize = 5;
 /// Low-level (RESO) period (s): 100 Hz.
 pub const LOW_TICK_S: f64 = HIGH_TICK_S / LOW_TICKS as f64;
+
+/// Gain (1/s) of the speed limiter's barrier ([`VelocityEnvelope::gain`]): the measured
+/// velocity approaches its cap with a time constant of 50 ms. At 5/s (the paper's `|K|`) the
+/// barrier starts braking 0.08 m/s below the limit and the vehicle falls behind a reference
+/// that cruises at it (seed 1, 0 kg: e_max 0.033 m against 0.011 without it); at 50/s the
+/// noise on the measurement reaches the caps (diamond 1.018).
+pub const LIMITER_GAIN: f64 = 20.0;
+/// Margin of the speed limiter's caps ([`VelocityEnvelope::margin`]): the caps are the limits
+/// themselves. The reference cruises below them
+/// ([`crate::sim::hierarchy::HierarchySettings::cruise_fraction`]), so the MPC can still catch
+/// up; a margin of 0.005 let the turn rate reach 1.012 `w_max` (seed 1, case 2).
+pub const LIMITER_MARGIN: f64 = -0.01;
 
 /// A pose from localisation, the input of [`HierarchyController::step_high`].
 #[repr(C)]
@@ -158,6 +172,14 @@ pub struct HierarchyControllerSettings {
     /// The velocity planner that re-times the rest of the reference when a stop ends.
     /// Default [`VelocitySettings::default`].
     pub replan_velocity: VelocitySettings,
+    /// The RESO's `b0` from an online estimate of the mass and inertia
+    /// ([`agv_runtime::observer::adaptive`], set up from [`HierarchyControllerSettings::params`]
+    /// and the actuation); `false`: the fixed `reso.b0_v`, `reso.b0_omega` (the paper's 1).
+    /// Default `true`.
+    pub adaptive_b0: bool,
+    /// The true vehicle kept inside the tracking MPC's kinematic limits by the low level
+    /// ([`VelocityEnvelope`]). Default `true`.
+    pub speed_limiter: bool,
 }
 
 /// The tracking MPC's settings for the hierarchy: the paper's MPC with the [`PoseFilter`]
@@ -195,6 +217,8 @@ impl Default for HierarchyControllerSettings {
             max_pose_age_s: 2.0 * HIGH_TICK_S,
             supervisor: SupervisorSettings::default(),
             replan_velocity: VelocitySettings::default(),
+            adaptive_b0: true,
+            speed_limiter: true,
         }
     }
 }
@@ -232,10 +256,36 @@ impl HierarchyControllerSettings {
     /// The RESO's settings as the controller runs them (the wheel limit, [`LOW_TICK_S`],
     /// [`HIGH_TICK_S`]).
     pub fn effective_reso(&self) -> ResoSettings {
+        let p = &self.params;
+        let adaptation = self.adaptive_b0.then(|| {
+            let (m, i, r_w, l_w) = (p.mass_kg, p.inertia_kgm2, p.wheel_radius_m, p.half_track_m);
+            match self.actuation {
+                Actuation::Torque => PayloadAdaptation::for_torques(m, i, r_w, l_w),
+                Actuation::DcMotor => PayloadAdaptation::for_motors(
+                    m,
+                    i,
+                    r_w,
+                    l_w,
+                    [
+                        p.motor.resistance_ohm,
+                        p.motor.torque_constant_nm_per_a,
+                        p.motor.back_emf_v_s_per_rad,
+                    ],
+                ),
+            }
+        });
+        let l = self.tracking.limits;
+        let envelope = self.speed_limiter.then(|| VelocityEnvelope {
+            gain: LIMITER_GAIN,
+            margin: LIMITER_MARGIN,
+            ..VelocityEnvelope::new(l.v_max, l.w_max, l.k_vw, l.v_lim)
+        });
         ResoSettings {
             wheel_output_max: self.wheel_output_max(),
             dt_s: LOW_TICK_S,
             command_period_s: HIGH_TICK_S,
+            adaptation,
+            envelope,
             ..self.reso
         }
     }

@@ -145,10 +145,29 @@ pub struct PlannedRoute {
     /// The MPC-planned reference: Algorithm 1, then the velocity planner (schemes a and c of
     /// Table I, and the hierarchy).
     pub mpc_reference: Trajectory,
+    /// The poses the velocity planner timed into [`PlannedRoute::mpc_reference`]: each leg's
+    /// start, its smoothed states, its goal ([`PlannedRoute::mpc_reference_for`]).
+    pub reference_poses: Vec<[f64; 3]>,
     /// The raw A* legs at constant speed ([`constant_speed_trajectory`], scheme b).
     pub astar_reference: Trajectory,
     /// Planning wall time (A*, smoothing, velocity planning) (ms).
     pub planning_time_ms: f64,
+}
+
+impl PlannedRoute {
+    /// The MPC-planned path timed again by the velocity planner for `limits` and `velocity`:
+    /// e.g. a cruise below the vehicle's limits, so that a tracker has room to catch up
+    /// ([`crate::sim::hierarchy::HierarchySettings::cruise_fraction`]).
+    ///
+    /// # Errors
+    /// [`VelocityError`] from the planner.
+    pub fn mpc_reference_for(
+        &self,
+        limits: &KinematicLimits,
+        velocity: &VelocitySettings,
+    ) -> Result<Trajectory, VelocityError> {
+        velocity::plan(&self.reference_poses, limits, velocity)
+    }
 }
 
 /// Arc length over which [`end_at_goal`] blends the end-point correction in (m).
@@ -266,6 +285,7 @@ pub fn plan_route(
         });
     }
     let mpc_reference = velocity::plan(&all_poses, &settings.limits, &settings.velocity)?;
+
     let astar_reference = constant_speed_trajectory(
         &legs,
         settings.smoothing.v_c,
@@ -281,6 +301,7 @@ pub fn plan_route(
         smoothed,
         smoothing_status: status,
         mpc_reference,
+        reference_poses: all_poses,
         astar_reference,
         planning_time_ms: t0.elapsed().as_secs_f64() * 1e3,
     })

@@ -526,7 +526,7 @@ pub fn run_with_faults(
     settings: &HierarchySettings,
     faults: &[Fault],
 ) -> Result<FaultRunReport, SimError> {
-    let tr = &plan.mpc_reference;
+    let tr = &super::hierarchy::hierarchy_reference(plan, settings)?;
     let mut h = Hierarchy::with_faults(tr, settings, faults)?;
     let limits = settings.controller.tracking.limits;
     let wheel_max = settings.controller.wheel_output_max();

@@ -31,8 +31,9 @@ use crate::control::hierarchy::{
 use crate::geometry::Pose;
 use crate::planning::route::PlannedRoute;
 use crate::planning::velocity::Trajectory;
+use agv_runtime::limits::KinematicLimits;
 use agv_runtime::plant::{NoiseSettings, Plant, PlantSettings, VehicleState};
-use agv_runtime::setting::{non_negative, positive, BadSetting};
+use agv_runtime::setting::{non_negative, positive, require, BadSetting};
 
 /// Settings of [`Hierarchy`] and [`run_hierarchy_with`]: the controller, and the world around
 /// it (load, noise, run length, goal tolerances).
@@ -58,6 +59,42 @@ pub struct HierarchySettings {
     pub goal_tolerance_m: f64,
     /// Goal tolerance on heading (rad). Default 0.05.
     pub goal_tolerance_rad: f64,
+    /// The reference the hierarchy tracks is the plan's path timed by the velocity planner
+    /// (`controller.replan_velocity`) at this fraction of the tracking limits' `v_max`,
+    /// `w_max` and `v_lim` ([`hierarchy_reference`]); the MPC and the speed limiter keep the
+    /// full limits, the margin between is room to catch up. 1: the plan's own
+    /// `mpc_reference`. Must be in `[0.5, 1]`. Default [`CRUISE_FRACTION`].
+    pub cruise_fraction: f64,
+}
+
+/// Default [`HierarchySettings::cruise_fraction`]: the measured velocities carry noise of
+/// 0.001 m/s and 0.003 rad/s, which the deadbeat loop turns into a jitter of the true velocity
+/// of about +-0.01 (2.5 % of `w_max`) at a steady command; a reference cruising at the limit
+/// would put the vehicle beyond 1.01 times its limits.
+pub const CRUISE_FRACTION: f64 = 0.97;
+
+/// The reference [`run_hierarchy_with`] tracks on `plan`: `plan.mpc_reference`, or with
+/// [`HierarchySettings::cruise_fraction`] below 1 the path re-timed at that fraction of the
+/// limits.
+///
+/// # Errors
+/// [`SimError::Reference`] if the velocity planner fails.
+pub fn hierarchy_reference(
+    plan: &PlannedRoute,
+    settings: &HierarchySettings,
+) -> Result<Trajectory, SimError> {
+    let f = settings.cruise_fraction;
+    if f >= 1.0 {
+        return Ok(plan.mpc_reference.clone());
+    }
+    let l = settings.controller.tracking.limits;
+    let cruise = KinematicLimits {
+        v_max: f * l.v_max,
+        w_max: f * l.w_max,
+        v_lim: f * l.v_lim,
+        ..l
+    };
+    Ok(plan.mpc_reference_for(&cruise, &settings.controller.replan_velocity)?)
 }
 
 impl Default for HierarchySettings {
@@ -72,6 +109,7 @@ impl Default for HierarchySettings {
             settle_s: 3.0,
             goal_tolerance_m: 0.05,
             goal_tolerance_rad: 0.05,
+            cruise_fraction: CRUISE_FRACTION,
         }
     }
 }
@@ -123,6 +161,12 @@ impl HierarchySettings {
         non_negative("settle_s", self.settle_s)?;
         positive("goal_tolerance_m", self.goal_tolerance_m)?;
         positive("goal_tolerance_rad", self.goal_tolerance_rad)?;
+        require(
+            (0.5..=1.0).contains(&self.cruise_fraction),
+            "cruise_fraction",
+            self.cruise_fraction,
+            "must be in [0.5, 1]",
+        )?;
         self.plant_settings().validate()
     }
 }
@@ -150,6 +194,9 @@ pub struct TickReport {
     pub measured_velocities: [[f64; 2]; LOW_TICKS],
     /// The controller's whole low-level output in each low-level tick.
     pub wheel_commands: [WheelCommand; LOW_TICKS],
+    /// Peaks of the true vehicle over the tick, at every plant step (1 kHz): `[|v|, |omega|,
+    /// |v| + k_vw |omega|]` with the tracking limits' `k_vw`.
+    pub peak: [f64; 3],
 }
 
 /// The simulated hierarchy: the controller, the plant and the localisation noise; see the
@@ -164,6 +211,7 @@ pub struct Hierarchy {
     localisation: LocalisationNoise,
     faults: FaultInjector,
     wheel_limit: f64,
+    k_vw: f64,
 }
 
 impl Hierarchy {
@@ -212,6 +260,7 @@ impl Hierarchy {
             ),
             faults: FaultInjector::new(faults, settings),
             wheel_limit: settings.controller.wheel_output_max(),
+            k_vw: settings.controller.tracking.limits.k_vw,
         })
     }
 
@@ -266,7 +315,16 @@ impl Hierarchy {
             wheel_torques: [[0.0; 2]; LOW_TICKS],
             measured_velocities: [[0.0; 2]; LOW_TICKS],
             wheel_commands: [WheelCommand::default(); LOW_TICKS],
+            peak: [0.0; 3],
         };
+        let k_vw = self.k_vw;
+        let mut peak = [0.0f64; 3];
+        let mut observe = |s: &VehicleState| {
+            let (v, w) = (s.v_mps.abs(), s.omega_radps.abs());
+            peak = [peak[0].max(v), peak[1].max(w), peak[2].max(v + k_vw * w)];
+        };
+        let s0 = self.plant.state();
+        observe(s0);
         for j in 0..LOW_TICKS {
             if delay > 0 && j == delay {
                 out.command = self.controller.step_high(&m);
@@ -290,8 +348,10 @@ impl Hierarchy {
                     .wheels(t + j as f64 * LOW_TICK_S, u.wheels, self.wheel_limit)
             };
             out.wheel_torques[j] = self.plant.wheel_torques(wheels);
-            self.plant.advance(wheels, LOW_TICK_S);
+            self.plant
+                .advance_observed(wheels, LOW_TICK_S, &mut observe);
         }
+        out.peak = peak;
         out
     }
 }
@@ -321,8 +381,11 @@ pub struct HierarchyReport {
     pub torque_limit_nm: f64,
     /// Non-finite wheel torques.
     pub non_finite_torques: usize,
-    /// Largest true |v| (m/s) and |omega| (rad/s).
+    /// Largest true |v| (m/s) and |omega| (rad/s), at every plant step (1 kHz).
     pub max_velocity: [f64; 2],
+    /// Largest true `|v| + k_vw |omega|` (m/s, the diamond of the tracking limits), at every
+    /// plant step.
+    pub max_diamond: f64,
     /// The driven path is collision-free against the footprint grid.
     pub collision_free: bool,
     /// Smallest clearance of the driven path to the footprint grid's blocking cells (m).
@@ -330,6 +393,9 @@ pub struct HierarchyReport {
     /// Largest |RESO output| per wheel: torque (N m) or motor voltage (V), by
     /// [`HierarchyControllerSettings::actuation`].
     pub max_wheel_input: f64,
+    /// The RESO's final estimates of the total mass (kg) and yaw inertia (kg m^2), with the
+    /// payload-adaptive `b0` ([`HierarchyControllerSettings::adaptive_b0`]).
+    pub estimate: Option<[f64; 2]>,
     /// The run at 100 Hz.
     pub log: Vec<HierarchyLogRow>,
 }
@@ -431,7 +497,7 @@ pub fn run_hierarchy_with(
     plan: &PlannedRoute,
     settings: &HierarchySettings,
 ) -> Result<HierarchyReport, SimError> {
-    let tr = &plan.mpc_reference;
+    let tr = &hierarchy_reference(plan, settings)?;
     let mut h = Hierarchy::new(tr, settings)?;
     let goals: &[Pose] = plan.poses.get(1..).unwrap_or(&[]);
     let t0 = tr.first().t;
@@ -449,7 +515,7 @@ pub fn run_hierarchy_with(
     let limits = settings.controller.tracking.limits;
     let (mut violations, mut non_finite, mut max_torque) = (0, 0, 0.0f64);
     let mut max_input = 0.0f64;
-    let mut max_vel = [0.0f64; 2];
+    let mut peak = [0.0f64; 3];
     let mut log = Vec::with_capacity(n);
     for k in 0..ticks {
         let t = t0 + k as f64 * HIGH_TICK_S;
@@ -481,8 +547,9 @@ pub fn run_hierarchy_with(
                 wheel_torque: out.wheel_torques[j],
                 estimate: out.estimates[j],
             });
-            max_vel[0] = max_vel[0].max(out.velocities[j][0].abs());
-            max_vel[1] = max_vel[1].max(out.velocities[j][1].abs());
+        }
+        for (p, x) in peak.iter_mut().zip(out.peak) {
+            *p = p.max(x);
         }
     }
     scorer.score(t0 + ticks as f64 * HIGH_TICK_S, &h.pose());
@@ -499,10 +566,16 @@ pub fn run_hierarchy_with(
         max_torque_nm: max_torque,
         torque_limit_nm: settings.controller.params.wheel_torque_max_nm,
         non_finite_torques: non_finite,
-        max_velocity: max_vel,
+        max_velocity: [peak[0], peak[1]],
+        max_diamond: peak[2],
         collision_free: score.collision_free,
         min_clearance_m: score.min_clearance_m,
         max_wheel_input: max_input,
+        estimate: h
+            .controller()
+            .reso()
+            .estimator()
+            .map(|e| [e.mass_kg(), e.inertia_kgm2()]),
         log,
     })
 }

@@ -34,4 +34,8 @@ pub enum SimError {
     /// A fault out of range.
     #[error("fault: {0}")]
     Fault(String),
+    /// The velocity planner could not time the reference
+    /// ([`hierarchy::HierarchySettings::cruise_fraction`]).
+    #[error("reference: {0}")]
+    Reference(#[from] crate::planning::velocity::VelocityError),
 }

@@ -1,6 +1,7 @@
 //! The AGV's RESO dynamic controller: two channels (`eq18`-`eq21`) and the torque split
 //! (`eq22`), tick-driven, `no_std`, no allocation.
 
+use super::adaptive::{PayloadAdaptation, PayloadEstimator};
 use super::error::{negative_gain, ResoError};
 use super::reso::{ChannelSettings, ChannelStep, Discretisation, ResoChannel};
 use crate::real::Real;
@@ -36,6 +37,70 @@ pub enum CommandDerivative {
     Filtered,
     /// The reference ramps to each new command over one command period.
     Ramp,
+}
+
+/// The vehicle's velocity limits as the low level keeps them: `|v| <= v_max`,
+/// `|omega| <= w_max`, `|v| + k_vw |omega| <= v_lim` (the paper's diamond), for the true
+/// vehicle rather than for the command alone.
+///
+/// A command inside the limits can still be overshot: the held slope of a ramp that ends at
+/// the limit is fed forward for one more command period, and a loop slowed by a payload
+/// (`b / b0 < 1`) lags its demand. So the demanded acceleration `K (eta - r) + r_dot` of each
+/// channel (`eq20`, `eq21`) is kept within `gain (+-cap - eta)`, a barrier that lets the
+/// measured velocity approach `cap` no faster than with time constant `1 / gain`; `cap` is the
+/// channel's limit, the diamond's share left by the other channel's measured velocity, times
+/// `1 + margin`. Inside the limits with the command steady the barrier is not active.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityEnvelope {
+    /// Largest |v| (m/s). Must be > 0.
+    pub v_max: f64,
+    /// Largest |omega| (rad/s). Must be > 0.
+    pub w_max: f64,
+    /// `k_vw` of the diamond (m). Must be finite and >= 0 (0: no diamond).
+    pub k_vw: f64,
+    /// `v_lim` of the diamond (m/s). Must be > 0.
+    pub v_lim: f64,
+    /// Barrier gain (1/s). Must be > 0. Default 5 (the paper's `|K|`).
+    pub gain: f64,
+    /// Caps at `(1 + margin)` times the limits. Must be in `[-0.5, 0.5]`. Default 0.
+    pub margin: f64,
+}
+
+impl VelocityEnvelope {
+    /// The limits `v_max`, `w_max`, `k_vw`, `v_lim` with the default gain and margin.
+    pub fn new(v_max: f64, w_max: f64, k_vw: f64, v_lim: f64) -> Self {
+        Self {
+            v_max,
+            w_max,
+            k_vw,
+            v_lim,
+            gain: 5.0,
+            margin: 0.0,
+        }
+    }
+
+    /// Check every field.
+    ///
+    /// # Errors
+    /// [`BadSetting`] naming the first bad field, prefixed `envelope.`.
+    pub fn validate(&self) -> Result<(), BadSetting> {
+        positive("envelope.v_max", self.v_max)?;
+        positive("envelope.w_max", self.w_max)?;
+        require(
+            self.k_vw.is_finite() && self.k_vw >= 0.0,
+            "envelope.k_vw",
+            self.k_vw,
+            "must be finite and >= 0",
+        )?;
+        positive("envelope.v_lim", self.v_lim)?;
+        positive("envelope.gain", self.gain)?;
+        require(
+            (-0.5..=0.5).contains(&self.margin),
+            "envelope.margin",
+            self.margin,
+            "must be in [-0.5, 0.5]",
+        )
+    }
 }
 
 /// Settings of [`ResoController`]. Defaults are the paper's (Section V): `eps = 0.01`,
@@ -79,6 +144,12 @@ pub struct ResoSettings {
     /// Consecutive non-finite samples of a channel for which its last output is held; after
     /// that the channel outputs 0. Default 5 (50 ms, one command period).
     pub max_held_ticks: u32,
+    /// Payload adaptation of `b0_v`, `b0_omega` ([`super::adaptive`]); when set, `b0_v` and
+    /// `b0_omega` are not used (the estimate starts at the empty vehicle). Default `None`
+    /// (the paper's fixed gains).
+    pub adaptation: Option<PayloadAdaptation>,
+    /// Velocity envelope kept by the true vehicle ([`VelocityEnvelope`]). Default `None`.
+    pub envelope: Option<VelocityEnvelope>,
 }
 
 impl Default for ResoSettings {
@@ -99,6 +170,8 @@ impl Default for ResoSettings {
             derivative_filter_s: 0.05,
             wheel_output_max: f64::INFINITY,
             max_held_ticks: 5,
+            adaptation: None,
+            envelope: None,
         }
     }
 }
@@ -127,7 +200,14 @@ impl ResoSettings {
             "wheel_output_max",
             self.wheel_output_max,
             "must be > 0 (infinity: no limit)",
-        )
+        )?;
+        if let Some(a) = &self.adaptation {
+            a.validate()?;
+        }
+        if let Some(e) = &self.envelope {
+            e.validate()?;
+        }
+        Ok(())
     }
 
     fn channel(&self, b0: f64, k: f64, m_u: f64) -> ChannelSettings {
@@ -278,6 +358,9 @@ pub struct ResoController<T = f64> {
     dt: T,
     period: T,
     lim: T,
+    estimator: Option<PayloadEstimator<T>>,
+    /// `[v_max, w_max, k_vw, v_lim, gain]` of the envelope (caps with the margin), in `T`.
+    envelope: Option<[T; 5]>,
 }
 
 impl ResoController {
@@ -299,10 +382,22 @@ impl<T: Real> ResoController<T> {
     pub fn create(settings: ResoSettings) -> Result<Self, ResoError> {
         settings.validate()?;
         let s = &settings;
+        let estimator = match s.adaptation {
+            Some(a) => Some(PayloadEstimator::new(a, s.dt_s)?),
+            None => None,
+        };
+        let (b0_v, b0_omega) = match s.adaptation {
+            Some(a) => (a.b_empty_v, a.b_empty_omega),
+            None => (s.b0_v, s.b0_omega),
+        };
+        let envelope = s.envelope.map(|e| {
+            let m = 1.0 + e.margin;
+            [e.v_max * m, e.w_max * m, e.k_vw, e.v_lim * m, e.gain].map(T::from_f64)
+        });
         Ok(Self {
             settings,
-            v: ResoChannel::create(s.channel(s.b0_v, s.k_v, s.m_v))?,
-            omega: ResoChannel::create(s.channel(s.b0_omega, s.k_omega, s.m_omega))?,
+            v: ResoChannel::create(s.channel(b0_v, s.k_v, s.m_v))?,
+            omega: ResoChannel::create(s.channel(b0_omega, s.k_omega, s.m_omega))?,
             cmd_v: CommandShaper::new(),
             cmd_omega: CommandShaper::new(),
             last_u: [T::ZERO; 2],
@@ -312,7 +407,43 @@ impl<T: Real> ResoController<T> {
             dt: T::from_f64(s.dt_s),
             period: T::from_f64(s.command_period_s),
             lim: T::from_f64(s.wheel_output_max),
+            estimator,
+            envelope,
         })
+    }
+
+    /// The payload estimator, when [`ResoSettings::adaptation`] is set.
+    pub fn estimator(&self) -> Option<&PayloadEstimator<T>> {
+        self.estimator.as_ref()
+    }
+
+    /// The nominal gains `[b0_v, b0_omega]` in use.
+    pub fn b0(&self) -> [T; 2] {
+        [self.v.b0(), self.omega.b0()]
+    }
+
+    /// Acceleration bounds `[[lo_v, hi_v], [lo_w, hi_w]]` of the envelope at the measured
+    /// `(v, omega)` (infinite without an envelope or a finite measurement).
+    #[inline]
+    fn accel_bounds(&self, v: T, omega: T) -> [[T; 2]; 2] {
+        let free = [T::NEG_INFINITY, T::INFINITY];
+        let Some([v_max, w_max, k, v_lim, g]) = self.envelope else {
+            return [free; 2];
+        };
+        if !(v.is_finite() && omega.is_finite()) {
+            return [free; 2];
+        }
+        let zero = T::ZERO;
+        let cap_v = v_max.min(v_lim - k * omega.abs()).max(zero);
+        let cap_w = if k > zero {
+            w_max.min((v_lim - v.abs()) / k).max(zero)
+        } else {
+            w_max
+        };
+        [
+            [g * (-cap_v - v), g * (cap_v - v)],
+            [g * (-cap_w - omega), g * (cap_w - omega)],
+        ]
     }
 
     /// The settings.
@@ -353,6 +484,21 @@ impl<T: Real> ResoController<T> {
         let h = self.dt;
         let (rv, rv_dot) = self.cmd_v.sample(mode, alpha, inv_tau, h);
         let (rw, rw_dot) = self.cmd_omega.sample(mode, alpha, inv_tau, h);
+        if let Some(est) = &mut self.estimator {
+            if v.is_finite() && omega.is_finite() {
+                est.update(v, omega, self.last_u);
+            } else {
+                for (ch, x) in [(0, v), (1, omega)] {
+                    if !x.is_finite() {
+                        est.skip(ch);
+                    }
+                }
+            }
+            let [b0_v, b0_w] = est.b0();
+            self.v.set_b0(b0_v);
+            self.omega.set_b0(b0_w);
+        }
+        let [bv, bw] = self.accel_bounds(v, omega);
 
         let (uv, v_status) = Self::channel_control(
             &mut self.v,
@@ -360,8 +506,8 @@ impl<T: Real> ResoController<T> {
             self.last_u[0],
             max_held,
             v,
-            rv,
-            rv_dot,
+            [rv, rv_dot],
+            bv,
         );
         let (uw, omega_status) = Self::channel_control(
             &mut self.omega,
@@ -369,8 +515,8 @@ impl<T: Real> ResoController<T> {
             self.last_u[1],
             max_held,
             omega,
-            rw,
-            rw_dot,
+            [rw, rw_dot],
+            bw,
         );
 
         // eq22, then the per-wheel limit; the observers see what is actually applied.
@@ -408,12 +554,12 @@ impl<T: Real> ResoController<T> {
         last_u: T,
         max_held: u32,
         eta: T,
-        r: T,
-        r_dot: T,
+        [r, r_dot]: [T; 2],
+        [lo, hi]: [T; 2],
     ) -> (T, SampleStatus) {
         if eta.is_finite() {
             *bad_ticks = 0;
-            let ChannelStep { u, .. } = ch.control(eta, r, r_dot);
+            let ChannelStep { u, .. } = ch.control_bounded(eta, r, r_dot, lo, hi);
             (u, SampleStatus::Nominal)
         } else {
             *bad_ticks = bad_ticks.saturating_add(1);

@@ -27,12 +27,16 @@
 //! the paper's `b0 = 1` does for any payload on a vehicle of 30 kg with 0.1 m wheels
 //! (`b_v = 1 / (M r_w) <= 0.33`).
 
+pub mod adaptive;
 mod controller;
 mod error;
 mod reso;
 mod sat;
 
-pub use controller::{CommandDerivative, ResoController, ResoOutput, ResoSettings, SampleStatus};
+pub use adaptive::{PayloadAdaptation, PayloadEstimator};
+pub use controller::{
+    CommandDerivative, ResoController, ResoOutput, ResoSettings, SampleStatus, VelocityEnvelope,
+};
 pub use error::ResoError;
 pub use reso::{ChannelSettings, ChannelStep, Discretisation, ResoChannel};
 pub use sat::{sat, sat_eps, sat_eps_slope};

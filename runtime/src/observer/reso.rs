@@ -108,6 +108,8 @@ pub struct ResoChannel<T = f64> {
     c: [T; 3],
     /// `1 / b0`.
     inv_b0: T,
+    /// `c[2] / b0`, to move `b0` ([`ResoChannel::set_b0`]).
+    c2_per_b0: T,
     /// `1 / M_u`.
     inv_m_u: T,
     /// `K`, `M_u`, `eps`, `h`, `b0` in `T`.
@@ -162,6 +164,7 @@ impl<T: Real> ResoChannel<T> {
             a: f(a),
             c: c.map(f),
             inv_b0: f(1.0 / settings.b0),
+            c2_per_b0: f(c[2] / settings.b0),
             inv_m_u: f(1.0 / settings.m_u),
             k: f(settings.k),
             m_u: f(settings.m_u),
@@ -188,6 +191,23 @@ impl<T: Real> ResoChannel<T> {
         self.initialised = true;
     }
 
+    /// The nominal gain `b0` in use.
+    pub fn b0(&self) -> T {
+        self.b0
+    }
+
+    /// Replace the nominal gain `b0` (of `eq4` and `eq6`) from the next step on, e.g. by a
+    /// payload estimate ([`super::adaptive`]). The observer state is kept. `b0` must be
+    /// finite and > 0; otherwise nothing changes.
+    #[inline]
+    pub fn set_b0(&mut self, b0: T) {
+        if b0.is_finite() && b0 > T::ZERO {
+            self.b0 = b0;
+            self.inv_b0 = T::ONE / b0;
+            self.c[2] = self.c2_per_b0 * b0;
+        }
+    }
+
     /// Observer state `s` of `eq4`.
     pub fn state(&self) -> T {
         self.s
@@ -203,12 +223,33 @@ impl<T: Real> ResoChannel<T> {
     /// (the two-channel controller screens it).
     #[inline]
     pub fn control(&mut self, eta: T, r: T, r_dot: T) -> ChannelStep<T> {
+        self.control_bounded(eta, r, r_dot, T::NEG_INFINITY, T::INFINITY)
+    }
+
+    /// [`ResoChannel::control`] with the demanded acceleration `K (eta - r) + r_dot` of `eq6`
+    /// kept within `[accel_lo, accel_hi]` (a velocity envelope, [`super::VelocityEnvelope`])
+    /// before the uncertainty is cancelled.
+    #[inline]
+    pub fn control_bounded(
+        &mut self,
+        eta: T,
+        r: T,
+        r_dot: T,
+        accel_lo: T,
+        accel_hi: T,
+    ) -> ChannelStep<T> {
         if !self.initialised {
             self.reset(eta);
         }
         self.eta = eta;
         self.xi_hat = self.a * (eta - self.s);
-        let psi = (self.k * (eta - r) - self.xi_hat + r_dot) * self.inv_b0;
+        let feedback = self.k * (eta - r);
+        let psi = if accel_lo == T::NEG_INFINITY && accel_hi == T::INFINITY {
+            (feedback - self.xi_hat + r_dot) * self.inv_b0
+        } else {
+            let demand = (feedback + r_dot).min(accel_hi).max(accel_lo);
+            (demand - self.xi_hat) * self.inv_b0
+        };
         let u = self.m_u * sat_eps(psi * self.inv_m_u, self.eps);
         ChannelStep {
             u,

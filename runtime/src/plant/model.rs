@@ -398,10 +398,25 @@ impl Plant {
     /// # Allocation
     /// None.
     pub fn advance(&mut self, input: WheelInput, duration_s: f64) {
+        self.advance_observed(input, duration_s, |_| {});
+    }
+
+    /// [`Plant::advance`], calling `observe` with the state after every RK4 step (at 1 kHz by
+    /// default), e.g. to find the true peak speeds between control samples.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn advance_observed(
+        &mut self,
+        input: WheelInput,
+        duration_s: f64,
+        mut observe: impl FnMut(&VehicleState),
+    ) {
         let n = libm::ceil(duration_s / self.settings.dt_s - 1e-9).max(1.0) as usize;
         let h = duration_s / n as f64;
         for _ in 0..n {
             self.rk4_step(input, h);
+            observe(&self.state);
         }
     }
 

@@ -232,11 +232,14 @@ pub fn run(out: &Path) -> Result<(), CliError> {
                 if motors { "V" } else { "N m" }
             ),
             format!("{:.3}", r.max_velocity[0]),
+            format!("{:.3}", r.max_velocity[1]),
+            format!("{:.3}", r.max_diamond),
             yes(r.goals_reached()),
             yes(r.collision_free),
         ]);
         table.push(json!({"scheme": "hierarchy", "load": load.name(), "drive": if motors { "voltage" } else { "torque" },
                           "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse,
+                          "max_v": r.max_velocity[0], "max_omega": r.max_velocity[1], "max_diamond": r.max_diamond,
                           "goals_reached": r.goals_reached(), "collision_free": r.collision_free}));
         write_file(out, &format!("{key}.csv"), |w| r.write_csv(w))?;
         tracing::info!(run = key.as_str(), e_max = e.max, "hierarchy run");
@@ -356,9 +359,9 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         (
             "The full hierarchy".to_string(),
             format!(
-                "Tracking MPC at 20 Hz, RESO at 100 Hz, the eq1 plant at 1 kHz, localisation noise 1 cm / 0.5 degrees, errors in m. The paper's experiment: 0 kg 0.071 / 0.019, 60 kg 0.105 / 0.029 (e_max / e_mean). Figs. 12-14 show the motor-voltage runs.\n\n{}",
+                "Tracking MPC at 20 Hz, RESO at 100 Hz with the payload-adaptive b0 and the speed limiter, the eq1 plant at 1 kHz, localisation noise 1 cm / 0.5 degrees, errors in m; the reference cruises at 0.97 of the limits. The true vehicle's largest |v|, |omega| and |v| + 0.8 |omega| at every 1 kHz step, against the limits 0.4 m/s, 0.4 rad/s and 0.6 m/s. The paper's experiment: 0 kg 0.071 / 0.019, 60 kg 0.105 / 0.029 (e_max / e_mean). Figs. 12-14 show the motor-voltage runs.\n\n{}",
                 report::md_table(
-                    &["run", "drive", "e_max", "e_mean", "e_rmse", "max wheel input", "max v (m/s)", "goals reached", "collision-free"],
+                    &["run", "drive", "e_max", "e_mean", "e_rmse", "max wheel input", "max v (m/s)", "max omega (rad/s)", "max v + 0.8 omega (m/s)", "goals reached", "collision-free"],
                     &hier_rows
                 )
             ),

@@ -3,7 +3,9 @@
 //! `agv dynamics --case 1|2` prints
 //! `{"reso": {"v": {"rmse", "max"}, "omega": {"rmse", "max"}, "estimate_rmse": {"d_v",
 //! "d_omega"}}, "pid": {"v": {"rmse", "max"}, "omega": {"rmse", "max"}}}` (m/s, rad/s,
-//! m/s^2, rad/s^2). `agv dynamics --study` prints the measurements behind the design: PID
+//! m/s^2, rad/s^2), and with the payload-adaptive `b0` (the default; `--b0 1` is the paper's
+//! fixed gain) the final `mass_estimate_kg` and `inertia_estimate_kgm2`; `--out DIR` also
+//! writes the runs' CSV logs. `agv dynamics --study` prints the measurements behind the design: PID
 //! tuning, the sampled-time stability boundary of `b / b0`, and both cases for each observer
 //! discretisation and command derivative.
 
@@ -11,11 +13,12 @@ use super::output::say;
 use super::CliError;
 use agv_controllers::control::pid::PidGains;
 use agv_controllers::experiments::command_profile::CommandProfile;
+use agv_controllers::experiments::harness::write_trace_csv;
 use agv_controllers::experiments::pid_tuning::{
     pid_step_on_integrator, pid_step_on_vehicle, Channel, StepMetrics, TunedPid,
 };
 use agv_controllers::experiments::reso_vs_pid::{
-    run_case_with_pid, tune_vehicle_pid, Case, CaseReport, ExperimentSettings,
+    run_case_traced, run_case_with_pid, tune_vehicle_pid, Case, CaseReport, ExperimentSettings,
 };
 use agv_controllers::experiments::stability::{
     euler_stability_boundary, sampled_stability_boundary,
@@ -49,11 +52,14 @@ pub enum DerivativeArg {
 /// Nominal gains `b0` on the command line.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
 pub enum B0Arg {
-    /// The paper's `b0_v = b0_omega = 1`.
+    /// The paper's `b0_v = b0_omega = 1` (also `--b0 1`).
+    #[value(alias = "1")]
     Paper,
     /// The empty vehicle's own gains `1 / (M_0 r_w)`, `l_w / (2 I_0 r_w)`: the tightest
     /// upper bound of the true gains for any payload.
     Vehicle,
+    /// From an online estimate of the mass and inertia (the default).
+    Adaptive,
 }
 
 /// Arguments of `agv dynamics`.
@@ -77,7 +83,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "held-slope")]
     derivative: DerivativeArg,
     /// Nominal control gains of the RESO.
-    #[arg(long, value_enum, default_value = "paper")]
+    #[arg(long, value_enum, default_value = "adaptive")]
     b0: B0Arg,
     /// Tune the PID for at most this overshoot (fraction) by lowering k_I / k_P; default:
     /// the paper's shape as it is (2.3 % overshoot, as the paper's gains on their plant).
@@ -89,6 +95,10 @@ pub struct Args {
     /// No measurement noise.
     #[arg(long)]
     no_noise: bool,
+    /// With `--case`: also write `DIR/reso_caseN.csv` and `DIR/pid_caseN.csv`, one row per
+    /// 100 Hz tick (the RESO's `b0` and payload estimate over time among the columns).
+    #[arg(long, requires = "case")]
+    out: Option<std::path::PathBuf>,
 }
 
 fn stats(s: &ErrorStats) -> Value {
@@ -103,14 +113,20 @@ fn case_json(r: &CaseReport) -> Value {
             estimate.insert(key.into(), json!(s.rmse));
         }
     }
-    json!({
+    let mut out = json!({
         "reso": {
             "v": stats(&r.reso.v),
             "omega": stats(&r.reso.omega),
             "estimate_rmse": estimate,
         },
         "pid": {"v": stats(&r.pid.v), "omega": stats(&r.pid.omega)},
-    })
+    });
+    // The payload-adaptive RESO's final estimate (left out with a fixed b0).
+    if let (Some([m, i]), Some(map)) = (r.reso.estimate, out.as_object_mut()) {
+        map.insert("mass_estimate_kg".into(), json!(m));
+        map.insert("inertia_estimate_kgm2".into(), json!(i));
+    }
+    out
 }
 
 fn gains_json(g: &PidGains) -> Value {
@@ -137,10 +153,15 @@ fn settings_for(a: &Args) -> ExperimentSettings {
         DerivativeArg::Filtered => CommandDerivative::Filtered,
         DerivativeArg::Ramp => CommandDerivative::Ramp,
     };
-    if let B0Arg::Vehicle = a.b0 {
-        let (b_v, b_w) = s.params.gains(&Default::default());
-        s.reso.b0_v = b_v;
-        s.reso.b0_omega = b_w;
+    match a.b0 {
+        B0Arg::Adaptive => {}
+        B0Arg::Paper => s.reso.adaptation = None,
+        B0Arg::Vehicle => {
+            let (b_v, b_w) = s.params.gains(&Default::default());
+            s.reso.adaptation = None;
+            s.reso.b0_v = b_v;
+            s.reso.b0_omega = b_w;
+        }
     }
     s.pid_spec.overshoot_max = a.pid_overshoot_max;
     s.noise.seed = a.seed;
@@ -170,7 +191,19 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let out = if let Some(n) = a.case {
         let case = Case::from_number(n)
             .ok_or_else(|| CliError::Input(format!("--case must be 1 or 2, got {n}")))?;
-        case_json(&run_case_with_pid(case, &settings, &profile, pid).map_err(internal)?)
+        if let Some(dir) = &a.out {
+            super::output::prepare_dir(dir, "--out")?;
+            let (r, tr, tp) = run_case_traced(case, &settings, &profile).map_err(internal)?;
+            super::write_file(dir, &format!("reso_case{n}.csv"), |w| {
+                write_trace_csv(&tr, w)
+            })?;
+            super::write_file(dir, &format!("pid_case{n}.csv"), |w| {
+                write_trace_csv(&tp, w)
+            })?;
+            case_json(&r)
+        } else {
+            case_json(&run_case_with_pid(case, &settings, &profile, pid).map_err(internal)?)
+        }
     } else {
         study(&settings, &profile, pid, &tuned)?
     };

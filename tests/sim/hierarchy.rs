@@ -168,3 +168,63 @@ fn bad_settings_are_rejected() {
     bad.controller.reso.k_omega = 0.0;
     assert_eq!(name(&bad), "k_omega");
 }
+
+/// The true vehicle inside its limits (issue 12): `|v| <= 1.01 v_max`, `|omega| <= 1.01 w_max`,
+/// `|v| + k_vw |omega| <= 1.01 v_lim` at every 1 kHz plant step, in every nominal run (0 kg,
+/// 60 kg, case 2 on wheel torques; 0 and 60 kg on motor voltages) and over a sweep of payloads
+/// 0-90 kg, f = 0 and 0.2, seeds 1-4. Measured at seed 1 (`cargo run --release -p
+/// agv-controllers --example limiter_study`): at most 0.997 v_max, 0.998 w_max, 0.998 v_lim;
+/// without the limiter and the cruise margin up to 1.083, 1.106 and 1.100 (case 2).
+#[test]
+fn the_true_vehicle_stays_inside_its_limits() {
+    let plan = &runs().plan;
+    let mut cases: Vec<HierarchySettings> = Vec::new();
+    for (load, motors) in [
+        (Load::Payload { mass_kg: 0.0 }, false),
+        (Load::Payload { mass_kg: 60.0 }, false),
+        (Load::Case2, false),
+        (Load::Payload { mass_kg: 0.0 }, true),
+        (Load::Payload { mass_kg: 60.0 }, true),
+    ] {
+        let s = HierarchySettings::with(load, 1);
+        cases.push(if motors { s.with_motors() } else { s });
+    }
+    let params = HierarchySettings::default().controller.params;
+    for m in [0.0, 30.0, 60.0, 90.0] {
+        for f in [0.0, 0.2] {
+            for seed in 1..=4 {
+                let payload = agv_runtime::vehicle::Payload {
+                    mass_kg: m,
+                    ..Default::default()
+                };
+                let load = Load::Custom {
+                    mass_kg: m,
+                    force_n: f * params.loaded_mass_kg(&payload),
+                    torque_nm: f * params.loaded_inertia_kgm2(&payload),
+                };
+                cases.push(HierarchySettings::with(load, seed));
+            }
+        }
+    }
+    for s in &cases {
+        let r = agv_controllers::sim::hierarchy::run_hierarchy_with(plan, s).unwrap();
+        let l = s.controller.tracking.limits;
+        let what = format!("{:?} seed {} {:?}", s.load, s.seed, s.controller.actuation);
+        assert!(
+            r.max_velocity[0] <= 1.01 * l.v_max,
+            "{what}: v {}",
+            r.max_velocity[0]
+        );
+        assert!(
+            r.max_velocity[1] <= 1.01 * l.w_max,
+            "{what}: omega {}",
+            r.max_velocity[1]
+        );
+        assert!(
+            r.max_diamond <= 1.01 * l.v_lim,
+            "{what}: diamond {}",
+            r.max_diamond
+        );
+        assert!(r.goals_reached() && r.collision_free, "{what}");
+    }
+}

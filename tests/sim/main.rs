@@ -4,6 +4,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod adaptive_reso;
 mod faults;
 mod hierarchy;
 mod plant;

@@ -1,6 +1,7 @@
-//! The RESO-vs-PID comparison of the paper's Section V, with the figures measured by
-//! `agv dynamics --study` (seed 1). Every upper bound is at most 1.5x the measured value;
-//! lower bounds are the thresholds.
+//! The RESO-vs-PID comparison of the paper's Section V with the paper's fixed `b0 = 1`
+//! ([`paper`]; `agv dynamics --b0 1 --study`, seed 1). Every upper bound is at most 1.5x the
+//! measured value; lower bounds are the thresholds. The payload-adaptive `b0` (the
+//! default): `adaptive_reso.rs`.
 
 use std::sync::OnceLock;
 
@@ -18,9 +19,16 @@ use agv_runtime::observer::{CommandDerivative, Discretisation, ResoSettings};
 use agv_runtime::plant::NoiseSettings;
 use agv_runtime::vehicle::Actuation;
 
+/// The experiment's settings with the paper's fixed `b0 = 1`.
+pub fn paper() -> ExperimentSettings {
+    let mut s = ExperimentSettings::default();
+    s.reso.adaptation = None;
+    s
+}
+
 fn tuned() -> &'static [TunedPid; 2] {
     static T: OnceLock<[TunedPid; 2]> = OnceLock::new();
-    T.get_or_init(|| tune_vehicle_pid(&ExperimentSettings::default()).unwrap())
+    T.get_or_init(|| tune_vehicle_pid(&paper()).unwrap())
 }
 
 fn run(settings: &ExperimentSettings, case: Case) -> CaseReport {
@@ -38,13 +46,13 @@ fn run(settings: &ExperimentSettings, case: Case) -> CaseReport {
 fn default_cases() -> &'static [CaseReport; 2] {
     static C: OnceLock<[CaseReport; 2]> = OnceLock::new();
     C.get_or_init(|| {
-        let s = ExperimentSettings::default();
+        let s = paper();
         [run(&s, Case::One), run(&s, Case::Two)]
     })
 }
 
 fn variant(disc: Discretisation, deriv: CommandDerivative) -> [CaseReport; 2] {
-    let mut s = ExperimentSettings::default();
+    let mut s = paper();
     s.reso.discretisation = disc;
     s.reso.command_derivative = deriv;
     [run(&s, Case::One), run(&s, Case::Two)]
@@ -119,7 +127,7 @@ fn reso_payload_sensitivity_with_the_papers_parameters() {
 /// the ratios fall to the 1.5 (measured 1.50 and 1.54) and case 2 improves 2x.
 #[test]
 fn reso_payload_sensitivity_with_b0_at_the_empty_vehicles_gains() {
-    let mut s = ExperimentSettings::default();
+    let mut s = paper();
     let (b_v, b_w) = s.params.gains(&Default::default());
     s.reso.b0_v = b_v;
     s.reso.b0_omega = b_w;
@@ -147,7 +155,7 @@ fn the_uncertainty_estimate_is_exact_up_to_noise() {
     }
     let s = ExperimentSettings {
         noise: NoiseSettings::default(),
-        ..Default::default()
+        ..paper()
     };
     let c2 = run(&s, Case::Two);
     // Measured 1.2e-14 and 8.2e-15 without noise.
@@ -196,7 +204,7 @@ fn the_command_derivative_choice() {
 
 #[test]
 fn pid_tuning_against_the_papers_gains() {
-    let s = ExperimentSettings::default();
+    let s = paper();
     let [tv, tw] = tuned();
     let paper = PidGains::PAPER;
     // Tuned to the paper's 0.2 s rise time with the paper's shape: overshoot 2.3 %, as the
@@ -232,7 +240,7 @@ fn pid_tuning_against_the_papers_gains() {
 
 #[test]
 fn same_seed_same_figures() {
-    let s = ExperimentSettings::default();
+    let s = paper();
     assert_eq!(run(&s, Case::Two), default_cases()[1]);
     let mut other = s;
     other.noise.seed = 7;
@@ -245,7 +253,7 @@ fn same_seed_same_figures() {
 fn the_reso_drives_dc_motors_by_voltage() {
     // The paper's experiment: eq22 gives motor voltages. M_v = M_omega = 20 V (the torque
     // bounds of 10 are too tight once back-EMF takes 4 V per wheel at 0.4 m/s).
-    let s = ExperimentSettings::default();
+    let s = paper();
     let profile = CommandProfile::mpc_like();
     // Measured RMSE: case 1 v 0.00518, omega 0.00618; case 2 v 0.00903, omega 0.01237.
     for (case, bound_v, bound_w) in [(Case::One, 0.0075, 0.009), (Case::Two, 0.013, 0.018)] {

@@ -10,7 +10,7 @@ use crate::sim::metrics::{ErrorAccumulator, ErrorStats};
 use agv_runtime::observer::{ResoController, ResoSettings};
 use agv_runtime::plant::{Plant, PlantSettings};
 use agv_runtime::setting::BadSetting;
-use agv_runtime::vehicle::WheelInput;
+use agv_runtime::vehicle::{Payload, WheelInput};
 
 /// Tracking result of one controller on one case.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -24,6 +24,8 @@ pub struct TrackingReport {
     pub d_v: Option<ErrorStats>,
     /// RESO only: `d_omega_hat - d_omega` (rad/s^2).
     pub d_omega: Option<ErrorStats>,
+    /// Payload-adaptive RESO only: the final estimate `[mass (kg), inertia (kg m^2)]`.
+    pub estimate: Option<[f64; 2]>,
 }
 
 /// Input of one simulated tick to the controller under test.
@@ -39,6 +41,19 @@ struct Act {
     input: WheelInput,
     u: [f64; 2],
     d_hat: Option<[f64; 2]>,
+    /// The RESO's `[b0_v, b0_omega]` at this tick.
+    b0: Option<[f64; 2]>,
+    /// The RESO's payload estimate `[mass, inertia]`, when adaptive.
+    estimate: Option<[f64; 2]>,
+}
+
+/// A payload put on or taken off at a time (s) of a run ([`run_reso_with_step`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PayloadStep {
+    /// When (s).
+    pub at_s: f64,
+    /// The payload from then on.
+    pub payload: Payload,
 }
 
 /// One low-level tick of a traced run.
@@ -57,6 +72,13 @@ pub struct TraceRow {
     pub d: [f64; 2],
     /// RESO estimate `[d_v_hat, d_omega_hat]` (NaN for the PID).
     pub d_hat: [f64; 2],
+    /// The RESO's `[b0_v, b0_omega]` (NaN for the PID).
+    pub b0: [f64; 2],
+    /// The RESO's payload estimate `[mass (kg), inertia (kg m^2)]` (NaN for the PID and a
+    /// fixed `b0`).
+    pub estimate: [f64; 2],
+    /// The true gains `[b_v, b_omega]` of the plant at the tick.
+    pub b: [f64; 2],
 }
 
 /// Run `profile` on the plant `plant_settings` with a controller at step `dt_s`.
@@ -65,6 +87,7 @@ fn run_profile(
     profile: &CommandProfile,
     dt_s: f64,
     b0: [f64; 2],
+    step: Option<PayloadStep>,
     mut trace: Option<&mut Vec<TraceRow>>,
     mut controller: impl FnMut(Tick) -> Act,
 ) -> Result<TrackingReport, DynamicsError> {
@@ -84,8 +107,16 @@ fn run_profile(
         input: WheelInput::default(),
         u: [0.0; 2],
         d_hat: None,
+        b0: None,
+        estimate: None,
     };
+    let mut pending = step;
     for k in 0..profile.samples().len() * per_cmd {
+        let t_s = k as f64 * dt_s;
+        if let Some(s) = pending.filter(|s| t_s >= s.at_s - 1e-9) {
+            plant.set_payload(s.payload)?;
+            pending = None;
+        }
         let reference = profile.samples()[k / per_cmd];
         let command = (k % per_cmd == 0).then_some(reference);
         let truth = *plant.state();
@@ -93,6 +124,7 @@ fn run_profile(
         ew.add(truth.omega_radps - reference[1]);
         // True total uncertainty now, under the input held since the last tick.
         let (v_dot, w_dot) = plant.acceleration(last.input);
+        let b0 = last.b0.unwrap_or(b0);
         let d = [v_dot - b0[0] * last.u[0], w_dot - b0[1] * last.u[1]];
         let m = plant.measure();
         let act = controller(Tick {
@@ -108,12 +140,18 @@ fn run_profile(
         }
         if let Some(rows) = trace.as_deref_mut() {
             rows.push(TraceRow {
-                t_s: k as f64 * dt_s,
+                t_s,
                 reference,
                 velocity: [truth.v_mps, truth.omega_radps],
                 u: act.u,
                 d,
                 d_hat: act.d_hat.unwrap_or([f64::NAN; 2]),
+                b0: act.b0.unwrap_or([f64::NAN; 2]),
+                estimate: act.estimate.unwrap_or([f64::NAN; 2]),
+                b: {
+                    let (bv, bw) = plant.gains();
+                    [bv, bw]
+                },
             });
         }
         plant.advance(act.input, dt_s);
@@ -124,6 +162,7 @@ fn run_profile(
         omega: ew.stats(),
         d_v: has_estimate.then(|| edv.stats()),
         d_omega: has_estimate.then(|| edw.stats()),
+        estimate: last.estimate,
     })
 }
 
@@ -149,12 +188,28 @@ pub fn run_reso_traced(
     profile: &CommandProfile,
     trace: Option<&mut Vec<TraceRow>>,
 ) -> Result<TrackingReport, DynamicsError> {
+    run_reso_with_step(plant_settings, reso, profile, None, trace)
+}
+
+/// [`run_reso_traced`] with the payload changed to `step.payload` at `step.at_s` (the
+/// estimate of a payload-adaptive RESO has to follow it).
+///
+/// # Errors
+/// As [`run_reso`], and a payload out of range.
+pub fn run_reso_with_step(
+    plant_settings: PlantSettings,
+    reso: ResoSettings,
+    profile: &CommandProfile,
+    step: Option<PayloadStep>,
+    trace: Option<&mut Vec<TraceRow>>,
+) -> Result<TrackingReport, DynamicsError> {
     let mut ctrl = ResoController::new(reso)?;
     run_profile(
         plant_settings,
         profile,
         reso.dt_s,
         [reso.b0_v, reso.b0_omega],
+        step,
         trace,
         |t| {
             if let Some([v, w]) = t.command {
@@ -169,6 +224,8 @@ pub fn run_reso_traced(
                 },
                 u: [out.u_v, out.u_omega],
                 d_hat: Some([out.d_v_hat, out.d_omega_hat]),
+                b0: Some(ctrl.b0()),
+                estimate: ctrl.estimator().map(|e| [e.mass_kg(), e.inertia_kgm2()]),
             }
         },
     )
@@ -207,7 +264,7 @@ pub fn run_pid_traced(
         output_max,
     };
     let mut pid = VelocityPid::new(s(gains[0]), s(gains[1]), lim)?;
-    run_profile(plant_settings, profile, dt_s, [0.0; 2], trace, |t| {
+    run_profile(plant_settings, profile, dt_s, [0.0; 2], None, trace, |t| {
         let out = pid.step(t.reference[0], t.reference[1], t.v, t.omega);
         Act {
             input: WheelInput {
@@ -216,6 +273,8 @@ pub fn run_pid_traced(
             },
             u: [out.u_v, out.u_omega],
             d_hat: None,
+            b0: None,
+            estimate: None,
         }
     })
 }
@@ -229,17 +288,22 @@ fn cell(x: f64) -> String {
     }
 }
 
-/// Writes traced rows as CSV: `t,v_ref,w_ref,v,w,u_v,u_w,d_v,d_w,d_v_hat,d_w_hat`. The PID
-/// has no estimates: its `d_v_hat` and `d_w_hat` cells are empty (never `NaN`).
+/// Writes traced rows as CSV:
+/// `t,v_ref,w_ref,v,w,u_v,u_w,d_v,d_w,d_v_hat,d_w_hat,b0_v,b0_w,mass_hat,inertia_hat,b_v,b_w`.
+/// The PID has no estimates and no `b0`, a fixed-gain RESO no payload estimate: those cells
+/// are empty (never `NaN`).
 ///
 /// # Errors
 /// The writer's.
 pub fn write_trace_csv<W: std::io::Write>(rows: &[TraceRow], mut out: W) -> std::io::Result<()> {
-    writeln!(out, "t,v_ref,w_ref,v,w,u_v,u_w,d_v,d_w,d_v_hat,d_w_hat")?;
+    writeln!(
+        out,
+        "t,v_ref,w_ref,v,w,u_v,u_w,d_v,d_w,d_v_hat,d_w_hat,b0_v,b0_w,mass_hat,inertia_hat,b_v,b_w"
+    )?;
     for r in rows {
         writeln!(
             out,
-            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{}",
+            "{:.3},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{:.6},{:.6}",
             r.t_s,
             r.reference[0],
             r.reference[1],
@@ -250,7 +314,13 @@ pub fn write_trace_csv<W: std::io::Write>(rows: &[TraceRow], mut out: W) -> std:
             r.d[0],
             r.d[1],
             cell(r.d_hat[0]),
-            cell(r.d_hat[1])
+            cell(r.d_hat[1]),
+            cell(r.b0[0]),
+            cell(r.b0[1]),
+            cell(r.estimate[0]),
+            cell(r.estimate[1]),
+            r.b[0],
+            r.b[1]
         )?;
     }
     out.flush()

@@ -23,7 +23,7 @@ use super::pid_tuning::{tune_pid, Channel, PidSpec, TunedPid};
 use super::DynamicsError;
 use crate::control::pid::PidGains;
 use crate::sim::load::Load;
-use agv_runtime::observer::ResoSettings;
+use agv_runtime::observer::{PayloadAdaptation, ResoSettings};
 use agv_runtime::plant::{NoiseSettings, PlantSettings};
 use agv_runtime::setting::{non_negative, positive, BadSetting};
 use agv_runtime::vehicle::VehicleParams;
@@ -76,7 +76,8 @@ pub struct ExperimentSettings {
     /// The vehicle. Default [`VehicleParams::default`].
     pub params: VehicleParams,
     /// The RESO controller; its `wheel_output_max` is replaced by the vehicle's torque limit.
-    /// Default the paper's ([`ResoSettings::default`]).
+    /// Default the paper's ([`ResoSettings::default`]) with the payload-adaptive `b0`
+    /// ([`payload_adaptation`]); `adaptation: None` is the paper's fixed `b0 = 1`.
     pub reso: ResoSettings,
     /// PID tuning target. Default [`PidSpec::default`].
     pub pid_spec: PidSpec,
@@ -89,9 +90,13 @@ pub struct ExperimentSettings {
 
 impl Default for ExperimentSettings {
     fn default() -> Self {
+        let params = VehicleParams::default();
         Self {
-            params: VehicleParams::default(),
-            reso: ResoSettings::default(),
+            params,
+            reso: ResoSettings {
+                adaptation: Some(payload_adaptation(&params)),
+                ..ResoSettings::default()
+            },
             pid_spec: PidSpec::default(),
             pid_output_max: 10.0,
             noise: NoiseSettings {
@@ -101,6 +106,17 @@ impl Default for ExperimentSettings {
             },
         }
     }
+}
+
+/// The payload adaptation of the RESO's `b0` for the empty vehicle `params` driven by wheel
+/// torques ([`agv_runtime::observer::adaptive`]).
+pub fn payload_adaptation(params: &VehicleParams) -> PayloadAdaptation {
+    PayloadAdaptation::for_torques(
+        params.mass_kg,
+        params.inertia_kgm2,
+        params.wheel_radius_m,
+        params.half_track_m,
+    )
 }
 
 impl ExperimentSettings {

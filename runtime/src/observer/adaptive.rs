@@ -20,15 +20,18 @@
 //! y_k = b x_k + noise
 //! ```
 //!
-//! a regression with one parameter and no intercept. `b` is estimated by recursive least
-//! squares in information form with forgetting `lambda`, updated only when the excitation is
+//! a regression with one parameter and no intercept, written `x_k = theta y_k` with
+//! `theta = 1 / b` (in proportion to the mass) so that the regressor, the measured velocity
+//! change, has the same size whatever the payload and data from before a payload change do not
+//! outweigh the new. `theta` is estimated by recursive least squares in information form with
+//! forgetting `lambda`, updated only when the excitation is
 //! enough (`|b_hat x_k| >= min_excitation`, i.e. the input changed enough to move the velocity
 //! measurably: the start and end of an acceleration or a turn). The estimate does not drift
 //! while there is nothing to learn (no forgetting without an update).
 //!
-//! The mass follows as `M_hat = g c_v / b_hat` (`c_v = 1 / r_w`, the input gain `g` = 1 for
-//! wheel torques, `k_t / R_a` for motor voltages), the inertia as `I_hat = g c_w / b_hat_w`
-//! (`c_w = l_w / (2 r_w)`), as in [`crate::vehicle::VehicleParams::gains`].
+//! The mass follows as `M_hat = g c_v theta_v` (`c_v = 1 / r_w`, the input gain `g` = 1 for
+//! wheel torques, `k_t / R_a` for motor voltages), the inertia as `I_hat = g c_w theta_w`
+//! (`c_w = l_w / (2 r_w)`), with `b_hat = 1 / theta`, as in [`crate::vehicle::VehicleParams::gains`].
 //!
 //! ## The gain used
 //! `b0 = clamp(b_hat, b_empty / max_ratio, b_empty)`: never above the empty vehicle's gain
@@ -42,7 +45,7 @@ use crate::real::Real;
 use crate::setting::{positive, require, BadSetting};
 
 /// Longest window `N` (samples) of [`PayloadAdaptation::window`].
-pub const MAX_WINDOW: usize = 16;
+pub const MAX_WINDOW: usize = 32;
 const RING: usize = 2 * MAX_WINDOW + 1;
 
 /// Settings of the payload adaptation ([`super::ResoSettings::adaptation`]).
@@ -64,12 +67,15 @@ pub struct PayloadAdaptation {
     /// Largest `b / b0` allowed for any payload: `b0 >= b_empty / max_ratio`. Must be in
     /// `[1, 1.95)`. Default 1.8.
     pub max_ratio: f64,
-    /// Window `N` (samples). Must be in `2..=MAX_WINDOW`. Default 10 (0.1 s at 100 Hz).
+    /// Window `N` (samples). Must be in `2..=MAX_WINDOW`. Default 25 (0.25 s at 100 Hz):
+    /// `y` grows with `N` (an acceleration change `a` gives `a N h`) while its noise does not.
     pub window: usize,
     /// Forgetting factor per accepted update. Must be in `(0, 1]`. Default 0.97.
     pub forgetting: f64,
-    /// Smallest predicted `|b_hat x|` (m/s, rad/s) for an update: some four standard
-    /// deviations of `y`'s noise. Must be > 0. Default `[0.01, 0.03]`.
+    /// Smallest `|b0 x|` (m/s, rad/s) for an update: the velocity change the controller asked
+    /// for (its noise, `sqrt(2 N)` times the measurement's, does not depend on the payload),
+    /// some three of its standard deviations at 0.001 m/s and 0.003 rad/s. Must be > 0.
+    /// Default `[0.02, 0.06]`.
     pub min_excitation: [f64; 2],
 }
 
@@ -103,9 +109,9 @@ impl PayloadAdaptation {
             inertia_factor,
             back_emf,
             max_ratio: 1.8,
-            window: 10,
-            forgetting: 0.97,
-            min_excitation: [0.01, 0.03],
+            window: 25,
+            forgetting: 0.9,
+            min_excitation: [0.02, 0.06],
         }
     }
 
@@ -136,7 +142,7 @@ impl PayloadAdaptation {
             (2..=MAX_WINDOW).contains(&self.window),
             "adaptation.window",
             self.window as f64,
-            "must be in 2..=16",
+            "must be in 2..=32",
         )?;
         require(
             self.forgetting > 0.0 && self.forgetting <= 1.0,
@@ -151,7 +157,8 @@ impl PayloadAdaptation {
     }
 }
 
-/// One channel's estimator: the last `2 N + 1` measurements and inputs, and the RLS state.
+/// One channel's estimator: the last `2 N + 1` measurements and inputs, and the RLS state of
+/// the inverse gain `theta = 1 / b` (input per unit of acceleration, in proportion to the mass).
 #[derive(Clone, Copy, Debug)]
 struct GainEstimator<T> {
     eta: [T; RING],
@@ -160,35 +167,34 @@ struct GainEstimator<T> {
     filled: usize,
     /// Index of the newest sample.
     head: usize,
-    b_hat: T,
+    theta: T,
     info: T,
-    b_lo: T,
-    b_hi: T,
+    theta_lo: T,
+    theta_hi: T,
     updates: u32,
 }
 
 impl<T: Real> GainEstimator<T> {
     fn new(b_empty: T, min_excitation: T) -> Self {
-        // The prior weighs as one update at the smallest excitation.
-        let x0 = min_excitation / b_empty;
         Self {
             eta: [T::ZERO; RING],
             u: [T::ZERO; RING],
             filled: 0,
             head: 0,
-            b_hat: b_empty,
-            info: x0 * x0,
-            // Bounds of the estimate itself: an empty vehicle at most, ten times its mass at
-            // least.
-            b_lo: b_empty * T::from_f64(0.1),
-            b_hi: b_empty,
+            theta: T::ONE / b_empty,
+            // The prior weighs as one update at the smallest excitation.
+            info: min_excitation * min_excitation,
+            // Bounds of the estimate itself: the empty vehicle at least, ten times its mass at
+            // most.
+            theta_lo: T::ONE / b_empty,
+            theta_hi: T::from_f64(10.0) / b_empty,
             updates: 0,
         }
     }
 
     /// `eta_k` measured, `u_prev` the effective input applied over the last step.
     #[inline]
-    fn push(&mut self, eta: T, u_prev: T, n: usize, h: T, lambda: T, min_exc: T) {
+    fn push(&mut self, eta: T, u_prev: T, n: usize, [h, lambda, min_exc, b0]: [T; 4]) {
         self.head = (self.head + 1) % RING;
         self.eta[self.head] = eta;
         self.u[self.head] = u_prev;
@@ -205,13 +211,19 @@ impl<T: Real> GainEstimator<T> {
             s2 += self.u[at(n + i)];
         }
         let x = h * (s1 - s2);
-        if !(x.is_finite() && y.is_finite()) || (self.b_hat * x).abs() < min_exc {
+        if !(x.is_finite() && y.is_finite()) || (b0 * x).abs() < min_exc {
             return;
         }
-        self.info = lambda * self.info + x * x;
-        let b = self.b_hat + x * (y - self.b_hat * x) / self.info;
-        self.b_hat = b.clamp(self.b_lo, self.b_hi);
+        // x = theta y: the regressor is the measured velocity change, whose size does not
+        // depend on the payload, so old and new data weigh alike after a payload change.
+        self.info = lambda * self.info + y * y;
+        let theta = self.theta + y * (x - self.theta * y) / self.info;
+        self.theta = theta.clamp(self.theta_lo, self.theta_hi);
         self.updates = self.updates.saturating_add(1);
+    }
+
+    fn gain(&self) -> T {
+        T::ONE / self.theta
     }
 
     fn reset_window(&mut self) {
@@ -275,8 +287,10 @@ impl<T: Real> PayloadEstimator<T> {
         // The back-EMF of the previous step's speed, as the input saw it.
         let uv = u_prev[0] - self.back_emf[0] * self.v.eta[self.v.head];
         let uw = u_prev[1] - self.back_emf[1] * self.omega.eta[self.omega.head];
-        self.v.push(v, uv, n, h, l, self.min_exc[0]);
-        self.omega.push(omega, uw, n, h, l, self.min_exc[1]);
+        let b0 = self.b0();
+        self.v.push(v, uv, n, [h, l, self.min_exc[0], b0[0]]);
+        self.omega
+            .push(omega, uw, n, [h, l, self.min_exc[1], b0[1]]);
     }
 
     /// A sample was missing (non-finite) on channel `0` (v) or `1` (omega): its windows
@@ -293,24 +307,24 @@ impl<T: Real> PayloadEstimator<T> {
     #[inline]
     pub fn b0(&self) -> [T; 2] {
         [
-            self.v.b_hat.clamp(self.b0_lo[0], self.b0_hi[0]),
-            self.omega.b_hat.clamp(self.b0_lo[1], self.b0_hi[1]),
+            self.v.gain().clamp(self.b0_lo[0], self.b0_hi[0]),
+            self.omega.gain().clamp(self.b0_lo[1], self.b0_hi[1]),
         ]
     }
 
     /// The estimated gains `[b_v, b_omega]` themselves.
     pub fn gains(&self) -> [T; 2] {
-        [self.v.b_hat, self.omega.b_hat]
+        [self.v.gain(), self.omega.gain()]
     }
 
     /// Estimated total mass (kg).
     pub fn mass_kg(&self) -> f64 {
-        self.settings.mass_factor / self.v.b_hat.to_f64()
+        self.settings.mass_factor * self.v.theta.to_f64()
     }
 
     /// Estimated total yaw inertia (kg m^2).
     pub fn inertia_kgm2(&self) -> f64 {
-        self.settings.inertia_factor / self.omega.b_hat.to_f64()
+        self.settings.inertia_factor * self.omega.theta.to_f64()
     }
 
     /// Accepted updates `[v, omega]` so far.

@@ -137,10 +137,19 @@ fn default_run_writes_report_figures_and_logs() {
         }
     }
     let pid = std::fs::read_to_string(d.join("pid_case1.csv")).unwrap();
+    let row: Vec<&str> = pid.lines().nth(1).unwrap().split(',').collect();
+    // d_v_hat, d_w_hat, b0_v, b0_w, mass_hat, inertia_hat are empty; b_v, b_w are not.
     assert!(
-        pid.lines().nth(1).unwrap().ends_with(",,"),
-        "the PID has no estimates"
+        row[9..15].iter().all(|c| c.is_empty()) && !row[15].is_empty(),
+        "the PID has no estimates: {row:?}"
     );
+    // The hierarchy rows carry the true vehicle's peaks, inside 1.01 times the limits.
+    for r in v["table_i"].as_array().unwrap() {
+        if r["scheme"] == "hierarchy" {
+            assert!(r["max_v"].as_f64().unwrap() <= 1.01 * 0.4, "{r}");
+            assert!(r["max_omega"].as_f64().unwrap() <= 1.01 * 0.4, "{r}");
+        }
+    }
 }
 
 #[test]

@@ -27,7 +27,18 @@ fn case_output_has_exactly_the_issues_keys() {
             String::from_utf8_lossy(&out.stderr)
         );
         let v: Value = serde_json::from_slice(&out.stdout).unwrap();
-        assert_eq!(keys(&v), ["pid", "reso"]);
+        // The payload-adaptive b0 (the default) adds its final estimate.
+        assert_eq!(
+            keys(&v),
+            ["inertia_estimate_kgm2", "mass_estimate_kg", "pid", "reso"]
+        );
+        let m = v["mass_estimate_kg"].as_f64().unwrap();
+        let truth = if case == "1" { 30.0 } else { 120.0 };
+        assert!((m / truth - 1.0).abs() <= 0.1, "case {case}: {m} kg");
+        let paper = agv(&["dynamics", "--case", case, "--b0", "1"]);
+        assert!(paper.status.success());
+        let p: Value = serde_json::from_slice(&paper.stdout).unwrap();
+        assert_eq!(keys(&p), ["pid", "reso"]);
         assert_eq!(keys(&v["reso"]), ["estimate_rmse", "omega", "v"]);
         assert_eq!(keys(&v["pid"]), ["omega", "v"]);
         for s in [

@@ -40,6 +40,9 @@ enum Command {
     Sweep(cmd::sweep::Args),
     /// The fault campaign: every fault kind at 0 kg, 60 kg and in case 2, with the supervisor.
     Faults(cmd::faults::Args),
+    /// Tune Table I's baselines (the PID tracker's gains, A* + MPC's reference timing) on the
+    /// tuning scenario; not part of the default run.
+    TuneBaselines(cmd::tune::Args),
 }
 
 /// Writes an error to stderr; a stderr that cannot be written to is ignored (there is nowhere
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
         Some(Command::Smooth(a)) => cmd::smooth::run(a),
         Some(Command::Sweep(a)) => cmd::sweep::run(a),
         Some(Command::Faults(a)) => cmd::faults::run(a),
+        Some(Command::TuneBaselines(a)) => cmd::tune::run(a),
         None => cmd::default_run(&cli.out),
     };
     match result {

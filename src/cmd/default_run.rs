@@ -132,58 +132,118 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     progress.inc(1);
 
     // 3. Table I on the kinematic model (commands held at 20 Hz, first-order velocity response,
-    //    acceleration limits, localisation noise; errors on the true pose).
+    //    acceleration limits, localisation noise; errors on the true pose): the tuned baselines
+    //    with MPC + MPC, then the paper's controllers as written.
     let plain = ScenarioSettings::plain();
-    let lag = plain.lag_aware();
+    let lag = plain.tuned();
     let scen = plan_paper(&lag).map_err(internal)?;
     let mut table = Vec::new();
     let mut md_rows = Vec::new();
     let mut kept_runs = Vec::new();
+    let mut beats = Vec::new();
     progress.set_message("Table I");
     say!(
         "Table I (kinematic model, seed {}; position error against the time-indexed reference, m)",
         lag.sim.seed
     )?;
     say!(
-        "  {:<44} {:>8} {:>8} {:>8}   paper (MPC+MPC 0.028 / 0.008 / 0.011)",
+        "  {:<44} {:>8} {:>8} {:>8} {:>9}  {:>5} {:>9}   paper (MPC+MPC 0.028 / 0.008 / 0.011)",
         "scheme",
         "e_max",
         "e_mean",
-        "e_rmse"
+        "e_rmse",
+        "/ MPC+MPC",
+        "goals",
+        "collision"
     )?;
     for (label, st) in [("", &lag), (" (paper's controller as written)", &plain)] {
-        for scheme in Scheme::ALL {
-            let run = run_scheme(&scen, scheme, st).map_err(internal)?;
+        let runs = Scheme::ALL
+            .iter()
+            .map(|&scheme| run_scheme(&scen, scheme, st).map_err(internal))
+            .collect::<Result<Vec<_>, _>>()?;
+        let best = runs
+            .iter()
+            .find(|r| r.scheme == Scheme::MpcMpc)
+            .map(|r| r.report.position)
+            .ok_or_else(|| internal("no MPC + MPC run"))?;
+        for run in runs {
+            let scheme = run.scheme;
             let e = run.report.position;
+            let controller = match (label.is_empty(), scheme) {
+                (false, _) => "plain",
+                (true, Scheme::MpcMpc) => "lag_aware",
+                (true, _) => "tuned",
+            };
             let name = format!("{}{label}", scheme.as_str());
+            let ratio = (scheme != Scheme::MpcMpc).then(|| e.max / best.max);
+            // Metrics on which a baseline beats MPC + MPC (of its group).
+            let better: Vec<&str> = [
+                ("e_max", e.max, best.max),
+                ("e_mean", e.mean, best.mean),
+                ("e_rmse", e.rmse, best.rmse),
+            ]
+            .into_iter()
+            .filter(|&(_, b, c)| scheme != Scheme::MpcMpc && b < c)
+            .map(|(m, _, _)| m)
+            .collect();
+            let collision = if run.report.collision_free {
+                "free".to_string()
+            } else {
+                format!("{:.3} m", run.report.min_clearance_m)
+            };
             say!(
-                "  {:<44} {:>8.4} {:>8.4} {:>8.4}",
+                "  {:<44} {:>8.4} {:>8.4} {:>8.4} {:>9}  {:>5} {:>9}",
                 name,
                 e.max,
                 e.mean,
-                e.rmse
+                e.rmse,
+                ratio.map_or("-".to_string(), |r| format!("{r:.2}x")),
+                format!(
+                    "{}/{}",
+                    run.report.goals.iter().filter(|g| g.reached).count(),
+                    run.report.goals.len()
+                ),
+                collision
             )?;
+            if !better.is_empty() {
+                beats.push(format!("`{name}` beats MPC + MPC on {}", better.join(", ")));
+            }
             md_rows.push(vec![
                 format!("`{name}`"),
+                controller.to_string(),
                 format!("{:.4}", e.max),
                 format!("{:.4}", e.mean),
                 format!("{:.4}", e.rmse),
+                ratio.map_or("-".to_string(), |r| format!("{r:.2}x")),
                 format!("{:.4}", run.report.cross_track.max),
                 yes(run.report.goals_reached()),
                 yes(run.report.collision_free),
+                if better.is_empty() {
+                    "-".to_string()
+                } else {
+                    format!("better on {}", better.join(", "))
+                },
             ]);
-            table.push(json!({"scheme": scheme.as_str(), "controller": if label.is_empty() { "lag_aware" } else { "plain" },
+            let mut row = json!({"scheme": scheme.as_str(), "controller": controller,
                               "e_max": e.max, "e_mean": e.mean, "e_rmse": e.rmse, "goals_reached": run.report.goals_reached(),
-                              "collision_free": run.report.collision_free}));
+                              "collision_free": run.report.collision_free, "min_clearance_m": run.report.min_clearance_m,
+                              "beats_mpc_mpc_on": better});
+            if let Some(r) = ratio {
+                row["e_max_over_mpc_mpc"] = json!(r);
+            }
+            table.push(row);
+            tracing::info!(scheme = name.as_str(), e_max = e.max, "kinematic run");
             if label.is_empty() {
                 write_file(out, &format!("{}.csv", scheme.as_str()), |w| {
                     run.report.write_csv(w)
                 })?;
-                kept_runs.push((scheme, run.report));
+                kept_runs.push(run);
             }
-            tracing::info!(scheme = name.as_str(), e_max = e.max, "kinematic run");
             progress.inc(1);
         }
+    }
+    for b in &beats {
+        say!("  note: {}", b.replace('`', ""))?;
     }
     progress.set_message("hierarchy");
     say!("  full hierarchy (MPC 20 Hz + RESO 100 Hz + eq1 plant 1 kHz; paper's experiment 0 kg 0.071 / 0.019, 60 kg 0.105 / 0.029)")?;
@@ -345,12 +405,17 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         (
             "Table I: tracking on the kinematic model".to_string(),
             format!(
-                "Position error of the true pose against the time-indexed reference (m), seed {}. Commands held at 20 Hz, first-order velocity response (0.1 s), acceleration limits 0.5 m/s^2 and 1 rad/s^2, localisation noise 1 cm and 0.5 degrees. The first three rows use the lag-aware trackers (a lead of one time constant and a pose filter, the same for all three schemes); the last three are the paper's controllers as written. Paper (Stage), MPC + MPC: 0.028 / 0.008 / 0.011.\n\n{}",
+                "Position error of the true pose against the time-indexed reference (m), seed {}. Commands held at 20 Hz, first-order velocity response (0.1 s), acceleration limits 0.5 m/s^2 and 1 rad/s^2, localisation noise 1 cm and 0.5 degrees. The first three rows: the tuned baselines (controller `tuned`: the lag-aware trackers with the PID tracker's gains and scheme b's reference timing from `agv tune-baselines` on the tuning scenario, README \"Baselines\") and MPC + MPC (the lag-aware tracker: a lead of one time constant and a pose filter, as the baselines); the last three are the paper's controllers as written (`plain`). All schemes share the A* path and the MPC weights. `e_max / MPC + MPC` is each baseline's e_max over MPC + MPC's of its group (the paper's Table I: 1.7x for MPC + PID, 1.6x for A* + MPC). Paper (Stage), MPC + MPC: 0.028 / 0.008 / 0.011.\n\n{}\n{}",
                 lag.sim.seed,
                 report::md_table(
-                    &["scheme", "e_max", "e_mean", "e_rmse", "cross-track max", "goals reached", "collision-free"],
+                    &["scheme", "controller", "e_max", "e_mean", "e_rmse", "e_max / MPC + MPC", "cross-track max", "goals reached", "collision-free", "against MPC + MPC"],
                     &md_rows
-                )
+                ),
+                if beats.is_empty() {
+                    "No baseline beats MPC + MPC on e_max, e_mean or e_rmse.\n".to_string()
+                } else {
+                    format!("{}.\n", beats.join("; "))
+                }
             ),
         ),
         (

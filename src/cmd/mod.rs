@@ -11,6 +11,7 @@ pub mod qp;
 pub mod simulate;
 pub mod smooth;
 pub mod sweep;
+pub mod tune;
 
 /// A failure of a subcommand, split by whose fault it is.
 #[derive(Debug, thiserror::Error)]

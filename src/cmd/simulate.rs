@@ -8,8 +8,10 @@
 //! first-order velocity lag 0.1 s, rate limits 0.5 m/s^2 and 1 rad/s^2, seeded localisation
 //! noise 1 cm / 0.5 degrees), writes `DIR/<scheme>.csv` logs and `DIR/<scheme>_reference.csv`
 //! (the trajectory tracked), and prints JSON. `schemes` holds the runs with the lag-aware
-//! trackers (lead of one time constant, pose filter; the same for all three), `plain` the
-//! paper's controllers as they are (logs `DIR/plain_<scheme>.csv`):
+//! trackers (lead of one time constant, pose filter; the same for all three) and the tuned
+//! baselines (the scenario's `[baselines]`: the PID tracker's gains, scheme b's reference
+//! timing; [`ScenarioSettings::tuned`]), `plain` the paper's controllers as they are (logs
+//! `DIR/plain_<scheme>.csv`):
 //!
 //! ```text
 //! {"scenario": "paper", "seed": N, "planning": {...},
@@ -144,7 +146,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         },
         ..scenario.kinematic
     };
-    let settings = plain.lag_aware();
+    let settings = plain.tuned();
     super::output::prepare_dir(&a.out, "--out")?;
     let plan =
         plan_route(&scenario.map, &scenario.poses, &settings.route).map_err(planning_error)?;
@@ -162,7 +164,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
             })?;
             if prefix.is_empty() {
                 super::write_file(&a.out, &format!("{}_reference.csv", scheme.as_str()), |w| {
-                    scheme.reference(&plan).write_csv(w)
+                    run.reference.write_csv(w)
                 })?;
             }
             let goals: Vec<Value> = r
@@ -198,7 +200,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 "kinematic run"
             );
             if prefix.is_empty() {
-                kept_runs.push((scheme, run.report));
+                kept_runs.push(run);
             }
             progress.inc(1);
         }
@@ -305,7 +307,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
             "footprint_radius_m": plan.footprint.radius_m(),
             "planning_time_ms": plan.planning_time_ms,
             "mpc_reference_duration_s": plan.mpc_reference.duration(),
-            "astar_reference_duration_s": plan.astar_reference.duration(),
+            "astar_reference_duration_s": kept_runs.iter().find(|r| r.scheme == Scheme::AstarMpc).map(|r| r.reference.duration()),
             "length_m": plan.mpc_reference.length_m(),
         },
         "schemes": schemes,

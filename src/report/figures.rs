@@ -22,7 +22,7 @@ use super::plot::{
     quiet_corner, range_of, render, DrawResult, FONT_FAMILY, PALETTE,
 };
 use agv_controllers::experiments::harness::TraceRow;
-use agv_controllers::experiments::table1::Scheme;
+use agv_controllers::experiments::table1::{Scheme, SchemeRun};
 use agv_controllers::geometry::cross_track_error;
 use agv_controllers::planning::route::PlannedRoute;
 use agv_controllers::planning::velocity::Trajectory;
@@ -41,8 +41,9 @@ pub struct FigureData<'a> {
     pub plan: &'a PlannedRoute,
     /// A short description of the map, for captions (`built-in warehouse map`).
     pub map_name: &'a str,
-    /// The kinematic runs of Table I, in the order (a), (b), (c).
-    pub schemes: &'a [(Scheme, RunReport)],
+    /// The kinematic runs of Table I, in the order (a), (b), (c), each with the reference it
+    /// tracked.
+    pub schemes: &'a [SchemeRun],
     /// The hierarchy's runs for Figs. 12-14 (Figs. 12 and 13 show the first two).
     pub hierarchy: &'a [HierarchyRun],
     /// The dynamic-control traces for Figs. 8-9: per case, the RESO's and the PID's.
@@ -410,10 +411,10 @@ where
     DB::ErrorType: 'static,
 {
     let areas = root.split_evenly((d.schemes.len(), 1));
-    for ((scheme, run), area) in d.schemes.iter().zip(&areas) {
-        let cap = format!("Fig. 6{}", scheme_title(*scheme));
-        let xy = run.log.iter().map(|r| (r.pose[0], r.pose[1]));
-        tracking_panel(area, &cap, win, d, scheme.reference(d.plan), xy)?;
+    for (run, area) in d.schemes.iter().zip(&areas) {
+        let cap = format!("Fig. 6{}", scheme_title(run.scheme));
+        let xy = run.report.log.iter().map(|r| (r.pose[0], r.pose[1]));
+        tracking_panel(area, &cap, win, d, &run.reference, xy)?;
     }
     Ok(())
 }
@@ -504,11 +505,12 @@ where
     let series: Vec<_> = d
         .schemes
         .iter()
-        .map(|(s, r)| kinematic_errors(r, s.reference(d.plan)))
+        .map(|r| kinematic_errors(&r.report, &r.reference))
         .collect();
     let t_max = series.iter().flatten().map(|e| e.0).fold(1.0, f64::max);
     let areas = root.split_evenly((d.schemes.len(), 1));
-    for (((scheme, _), e), area) in d.schemes.iter().zip(&series).zip(&areas) {
+    for ((run, e), area) in d.schemes.iter().zip(&series).zip(&areas) {
+        let scheme = &run.scheme;
         // Each panel on its own scale: scheme (b)'s errors are ten times (c)'s.
         let y_max = e.iter().map(|e| e.1.max(e.2)).fold(1e-3, f64::max) * 1.1;
         let cap = format!("Fig. 7{}", scheme_title(*scheme));

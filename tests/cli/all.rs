@@ -51,14 +51,28 @@ fn png_size(p: &Path) -> (u32, u32) {
 #[test]
 fn help_of_every_subcommand_has_examples() {
     for sub in [
-        "plan", "smooth", "simulate", "dynamics", "nmpc", "qp", "sweep",
+        "plan",
+        "smooth",
+        "simulate",
+        "dynamics",
+        "nmpc",
+        "qp",
+        "sweep",
+        "tune-baselines",
     ] {
         let out = ok(&[sub, "--help"]);
         assert!(out.contains("Example"), "{sub} --help: {out}");
     }
     let out = ok(&["--help"]);
     for sub in [
-        "plan", "smooth", "simulate", "dynamics", "nmpc", "qp", "sweep",
+        "plan",
+        "smooth",
+        "simulate",
+        "dynamics",
+        "nmpc",
+        "qp",
+        "sweep",
+        "tune-baselines",
     ] {
         assert!(out.contains(sub), "agv --help lacks {sub}");
     }
@@ -122,7 +136,25 @@ fn default_run_writes_report_figures_and_logs() {
     assert!(h.starts_with("t,x,y,theta,x_ref,y_ref,theta_ref,v_ref,w_ref,v_cmd,w_cmd,v,w,u_right,u_left,torque_right,torque_left,d_v_hat,d_w_hat\n"));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
-    assert!(v["table_i"].as_array().unwrap().len() >= 6);
+    let rows = v["table_i"].as_array().unwrap();
+    assert!(rows.len() >= 6);
+    // Table I: the tuned baselines reach every goal collision-free, with their ratio to
+    // MPC + MPC's e_max; the paper's controllers as written beside them.
+    for scheme in ["mpc_pid", "astar_mpc"] {
+        let row = |controller: &str| {
+            rows.iter()
+                .find(|r| r["scheme"] == scheme && r["controller"] == controller)
+                .unwrap_or_else(|| panic!("no {controller} row of {scheme}"))
+        };
+        let t = row("tuned");
+        assert_eq!(t["goals_reached"], true, "{t}");
+        assert_eq!(t["collision_free"], true, "{t}");
+        assert!(t["e_max_over_mpc_mpc"].as_f64().unwrap() > 0.0, "{t}");
+        assert!(row("plain")["e_max_over_mpc_mpc"].as_f64().is_some());
+    }
+    assert!(rows
+        .iter()
+        .any(|r| r["scheme"] == "mpc_mpc" && r["controller"] == "lag_aware"));
     // No NaN, inf or null in any CSV or JSON written (the PID's missing estimates are empty
     // cells), and no temporary file left.
     for entry in std::fs::read_dir(&d).unwrap() {
@@ -343,6 +375,21 @@ fn bad_input_exits_2_naming_the_problem() {
                 .map(|s| s.to_string())
                 .collect(),
             "= 8000 runs: allowed at most 1000",
+        ),
+        // The baselines' tuning: an unknown scenario, no threads.
+        (
+            ["tune-baselines", "--scenario", "nosuch"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            "--scenario nosuch: unknown",
+        ),
+        (
+            ["tune-baselines", "--jobs", "0"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            "--jobs",
         ),
     ];
     for (args, needle) in cases {

@@ -3,9 +3,11 @@
 //! values are rejected naming the key (through `agv simulate`: `cli::scenarios`).
 
 use crate::common;
+use agv_controllers::experiments::baseline_tuning::{baselines_toml, tuning_scenario};
 use agv_controllers::experiments::scenario_file::{
     BuiltinMap, MapSource, Scenario, ScenarioFile, ScenarioFileError,
 };
+use agv_controllers::experiments::table1::BaselineSettings;
 use agv_controllers::sim::load::Load;
 use std::path::{Path, PathBuf};
 
@@ -61,6 +63,7 @@ fn every_shipped_file_parses() {
         "heavy_payload.toml",
         "ros_warehouse.toml",
         "tour.toml",
+        "tuning.toml",
     ] {
         assert!(names.iter().any(|n| n == want), "{want} missing: {names:?}");
     }
@@ -101,6 +104,58 @@ fn default_file_is_the_builtin_scenario() {
     let min = resolve("").unwrap();
     assert_eq!(min.kinematic, paper.kinematic);
     assert_eq!(min.hierarchy, paper.hierarchy);
+}
+
+#[test]
+fn tuning_file_is_the_builtin_tuning_scenario() {
+    let s = Scenario::load(scenarios().join("tuning.toml")).unwrap();
+    assert_eq!(s, tuning_scenario());
+    // Another task and another seed than the evaluated one.
+    let paper = Scenario::paper();
+    assert_ne!(s.poses, paper.poses);
+    assert_ne!(s.seed(), paper.seed());
+}
+
+#[test]
+fn baselines_round_trip_through_a_file() {
+    // default.toml freezes the built-in tuned values.
+    let d = Scenario::load(scenarios().join("default.toml")).unwrap();
+    assert_eq!(d.kinematic.baselines, BaselineSettings::TUNED);
+    assert_ne!(BaselineSettings::TUNED, BaselineSettings::paper());
+    // Other values, written as `agv tune-baselines` writes them, read back exactly.
+    let mut b = BaselineSettings::paper();
+    b.pid_v_gains.k_p = 0.1 + 0.2;
+    b.pid_w_gains.k_d = 1.0 / 3.0;
+    b.astar.speed_mps = 0.25;
+    b.astar.stop_angle_rad = 1.0;
+    b.astar.turn_rate_radps = 0.3;
+    let text = baselines_toml(&b);
+    let s = resolve(&format!("\n{text}")).unwrap();
+    assert_eq!(s.kinematic.baselines, b, "{text}");
+    // Keys left out keep the tuned defaults.
+    let s = resolve("\n[baselines.astar_mpc]\nspeed_mps = 0.3\n").unwrap();
+    assert_eq!(s.kinematic.baselines.astar.speed_mps, 0.3);
+    assert_eq!(
+        s.kinematic.baselines.pid_v_gains,
+        BaselineSettings::TUNED.pid_v_gains
+    );
+    // Bad keys and values name the key.
+    let e = error_of("\n[baselines.mpc_pid]\nv_kq = 1\n");
+    assert!(e.starts_with("baselines.mpc_pid.v_kq: unknown key"), "{e}");
+    let e = error_of("\n[baselines.mpc_pid]\nw_kp = -1\n");
+    assert!(
+        e.starts_with("baselines.mpc_pid.w_kp = -1: out of range, allowed 0 <= w_kp <= 100"),
+        "{e}"
+    );
+    let e = error_of("\n[baselines.astar_mpc]\nspeed_mps = 0.5\n");
+    assert!(
+        e.starts_with(
+            "baselines.astar_mpc.speed_mps = 0.5: out of range, allowed 0.05 <= speed_mps <= 0.4"
+        ),
+        "{e}"
+    );
+    let e = error_of("\n[baselines.astar_mpc]\naccel_mps2 = nan\n");
+    assert!(e.contains("not a finite number"), "{e}");
 }
 
 #[test]

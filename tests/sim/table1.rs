@@ -2,6 +2,9 @@
 //! to C) with the three schemes on the same simulator (held 20 Hz commands, 0.1 s velocity lag,
 //! rate limits, seeded 1 cm / 0.5 degree localisation noise).
 //!
+//! `tuned` is the default: the lag-aware trackers with the tuned baselines (MPC + MPC as in
+//! `lag_aware`); `plain` the paper's controllers as written.
+//!
 //! Bounds are 1.5x the figures measured with seed 1 (`agv simulate --seed 1`; the larger of the
 //! dev and release profiles, whose floating-point differences change whether the corridor
 //! smoothing of leg A-B succeeds), and the paper's MPC + MPC figures (0.028 / 0.008 / 0.011 m)
@@ -10,6 +13,7 @@
 use agv_controllers::experiments::table1::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::geometry::wrap_angle;
 use agv_controllers::planning::route::{LegSmoothing, PlannedRoute};
+use agv_controllers::planning::velocity::Trajectory;
 use agv_controllers::sim::kinematic::{RunReport, SimSettings};
 use agv_runtime::limits::KinematicLimits;
 use std::sync::OnceLock;
@@ -18,6 +22,8 @@ struct Table {
     plan: PlannedRoute,
     lag_aware: Vec<RunReport>,
     plain: Vec<RunReport>,
+    /// Scheme b's references, tuned and plain.
+    astar_references: [Trajectory; 2],
 }
 
 fn table() -> &'static Table {
@@ -28,16 +34,17 @@ fn table() -> &'static Table {
         let run = |s: &ScenarioSettings| Scheme::ALL.iter().map(|&k| run_scheme(&plan, k, s).unwrap().report).collect::<Vec<_>>();
         let lag_aware = run(&s);
         let plain = run(&ScenarioSettings::plain());
-        for (name, rows) in [("lag-aware", &lag_aware), ("plain", &plain)] {
+        let astar_references = [&s, &ScenarioSettings::plain()].map(|s| s.reference(&plan, Scheme::AstarMpc).unwrap());
+        for (name, rows) in [("tuned", &lag_aware), ("plain", &plain)] {
             for (k, r) in Scheme::ALL.iter().zip(rows) {
                 println!(
-                    "{name:9} {:9} e_max {:.4} e_mean {:.4} e_rmse {:.4} | cross {:.4} {:.4} {:.4} | goals {} fallbacks {}",
+                    "{name:9} {:9} e_max {:.4} e_mean {:.4} e_rmse {:.4} | cross {:.4} {:.4} {:.4} | goals {} collision-free {} fallbacks {}",
                     k.as_str(), r.position.max, r.position.mean, r.position.rmse, r.cross_track.max, r.cross_track.mean, r.cross_track.rmse,
-                    r.goals_reached(), r.fallbacks
+                    r.goals_reached(), r.collision_free, r.fallbacks
                 );
             }
         }
-        Table { plan, lag_aware, plain }
+        Table { plan, lag_aware, plain, astar_references }
     })
 }
 
@@ -48,7 +55,10 @@ fn report(rows: &[RunReport], s: Scheme) -> &RunReport {
 #[test]
 fn mpc_mpc_is_best_on_e_max_and_e_rmse() {
     let t = table();
-    for rows in [&t.lag_aware, &t.plain] {
+    // Against the tuned baselines e_max and e_rmse (e_mean is within 1e-4 of A* + MPC's, which
+    // stops at every corner: the default run's table says when a baseline is better); against
+    // the paper's as written, all three.
+    for (rows, all) in [(&t.lag_aware, false), (&t.plain, true)] {
         let best = report(rows, Scheme::MpcMpc);
         for other in [Scheme::MpcPid, Scheme::AstarMpc] {
             let o = report(rows, other);
@@ -65,13 +75,42 @@ fn mpc_mpc_is_best_on_e_max_and_e_rmse() {
                 best.position.rmse
             );
             assert!(
-                best.position.mean < o.position.mean,
+                !all || best.position.mean < o.position.mean,
                 "{other:?}: e_mean {} vs {}",
                 o.position.mean,
                 best.position.mean
             );
         }
     }
+}
+
+#[test]
+fn tuned_baselines_reach_every_goal_collision_free() {
+    let t = table();
+    let best = report(&t.lag_aware, Scheme::MpcMpc).position.max;
+    // Measured (seed 1, release): MPC + PID e_max 0.0238 m (2.21x MPC + MPC's 0.0108), A* +
+    // MPC 0.0164 m (1.52x).
+    for (k, measured) in [(Scheme::MpcPid, 0.0238), (Scheme::AstarMpc, 0.0164)] {
+        let r = report(&t.lag_aware, k);
+        assert!(r.goals_reached(), "{k:?}: {:?}", r.goals);
+        assert!(r.collision_free, "{k:?}: clearance {}", r.min_clearance_m);
+        assert!(
+            r.min_clearance_m > t.plan.footprint.radius_m(),
+            "{k:?}: {}",
+            r.min_clearance_m
+        );
+        assert_eq!((r.fallbacks, r.non_finite_commands), (0, 0), "{k:?}");
+        let e = r.position.max;
+        assert!(e <= 1.5 * measured, "{k:?}: e_max {e}");
+        assert!(
+            e <= 2.5 * best,
+            "{k:?}: e_max {e} is {:.2}x MPC + MPC's {best}",
+            e / best
+        );
+    }
+    // The paper's as written do not: the reason for tuning them.
+    let plain_pid = report(&t.plain, Scheme::MpcPid);
+    assert!(!plain_pid.goals_reached());
 }
 
 #[test]
@@ -132,7 +171,9 @@ fn every_command_within_the_limits() {
     }
     // The references too.
     t.plan.mpc_reference.check_limits(&lim, 1e-9).unwrap();
-    t.plan.astar_reference.check_limits(&lim, 1e-9).unwrap();
+    for r in &t.astar_references {
+        r.check_limits(&lim, 1e-9).unwrap();
+    }
 }
 
 #[test]

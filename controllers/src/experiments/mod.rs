@@ -10,7 +10,9 @@
 //! * [`pid_tuning`]: step responses and the PID tuning to the paper's specification.
 //! * [`stability`]: the sampled-time stability study of the RESO loop.
 //! * [`scenario_file`]: scenario files (TOML) for Table I and the hierarchy.
+//! * [`baseline_tuning`]: Table I's baselines at their best, a search on a tuning scenario.
 
+pub mod baseline_tuning;
 pub mod command_profile;
 pub mod harness;
 pub mod pid_tuning;

@@ -9,19 +9,28 @@
 //! | [`Scheme::AstarMpc`] | raw A* at constant `v_c` ([`constant_speed_trajectory`]) | [`TrackingMpc`] |
 //! | [`Scheme::MpcMpc`] | smoothed + velocity-planned | [`TrackingMpc`] |
 //!
-//! All three run on the same [`SimSettings`] (lag, rate limits, seeded noise) and limits, and
-//! by default with the same lag-aware additions ([`ScenarioSettings::lag_aware`]: a lead of one
-//! time constant and a pose filter); [`ScenarioSettings::plain`] runs the paper's controllers
-//! as they are.
+//! All three run on the same [`SimSettings`] (lag, rate limits, seeded noise), limits, A* path
+//! and MPC weights. Three variants ([`ScenarioSettings`]):
+//!
+//! * [`ScenarioSettings::plain`]: the paper's controllers as written (the PID tracker's gains
+//!   as printed, scheme b's reference at the paper's `v_c`);
+//! * [`ScenarioSettings::lag_aware`]: all three trackers with the same lag-aware additions (a
+//!   lead of one time constant and a pose filter);
+//! * [`ScenarioSettings::tuned`] (the default): the lag-aware trackers, and the baselines' own
+//!   parts ([`BaselineSettings`]: the PID tracker's gains, scheme b's reference timing) at the
+//!   values `agv tune-baselines` found on the tuning scenario
+//!   ([`super::baseline_tuning`]). MPC + MPC is the same as in `lag_aware`.
 //!
 //! [`constant_speed_trajectory`]: crate::planning::constant_speed::constant_speed_trajectory
 
+use crate::control::pid::PidGains;
 use crate::control::pid_tracker::{PidTracker, PidTrackingSettings};
 use crate::control::pose_filter::PoseFilter;
 use crate::control::tracker::{TrackCommand, Tracker};
 use crate::control::tracking::{TrackingError, TrackingMpc, TrackingSettings};
+use crate::planning::constant_speed::{constant_speed_trajectory, ConstantSpeedSettings};
 use crate::planning::route::{plan_route, PlannedRoute, RouteError, RouteSettings};
-use crate::planning::velocity::Trajectory;
+use crate::planning::velocity::{Trajectory, TrajectoryError};
 use crate::planning::warehouse;
 use crate::sim::kinematic::{simulate, RunReport, SimSettings};
 use crate::sim::SimError;
@@ -50,14 +59,80 @@ impl Scheme {
             Scheme::MpcMpc => "mpc_mpc",
         }
     }
+}
 
-    /// The reference this scheme tracks on `plan`: the constant-speed A* reference for
-    /// (b), the MPC-planned one for (a) and (c).
-    pub fn reference(self, plan: &PlannedRoute) -> &Trajectory {
-        match self {
-            Scheme::AstarMpc => &plan.astar_reference,
-            _ => &plan.mpc_reference,
+/// The baselines' own parts of Table I, which `agv tune-baselines`
+/// ([`super::baseline_tuning`]) tunes and [`ScenarioSettings::tuned`] applies; the A* path, the
+/// smoothing, the velocity planner and the MPC weights are shared by all three schemes and
+/// not part of this.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaselineSettings {
+    /// MPC + PID: gains of the speed loop on `e_along` ([`PidTrackingSettings::v_gains`]).
+    /// Default [`BaselineSettings::TUNED`]'s.
+    pub pid_v_gains: PidGains,
+    /// MPC + PID: gains of the turn-rate loop on `e_theta + e_cross`
+    /// ([`PidTrackingSettings::w_gains`]). Default [`BaselineSettings::TUNED`]'s.
+    pub pid_w_gains: PidGains,
+    /// A* + MPC: the timing of the constant-speed reference. Default
+    /// [`BaselineSettings::TUNED`]'s.
+    pub astar: ConstantSpeedSettings,
+}
+
+impl BaselineSettings {
+    /// The values `agv tune-baselines` found on the tuning scenario
+    /// ([`super::baseline_tuning::tuning_scenario`]), frozen here and in
+    /// `scenarios/default.toml`'s `[baselines]`. The derivative filters keep the paper's
+    /// `k_N` = 20 rad/s and the in-place turns the velocity planner's 0.8 rad/s^2.
+    pub const TUNED: BaselineSettings = BaselineSettings {
+        pid_v_gains: PidGains {
+            k_p: 1.84375,
+            k_i: 0.265625,
+            k_d: 0.13,
+            k_n: 20.0,
+        },
+        pid_w_gains: PidGains {
+            k_p: 1.25,
+            k_i: 0.171875,
+            k_d: 0.38125000000000003,
+            k_n: 20.0,
+        },
+        astar: ConstantSpeedSettings {
+            speed_mps: 0.4,
+            accel_mps2: 0.4,
+            stop_angle_rad: 0.5,
+            turn_rate_radps: 0.2,
+            angular_accel_radps2: 0.8,
+        },
+    };
+
+    /// The paper's: the PID tracker's gains as printed ([`PidTrackingSettings::default`]) and
+    /// scheme b's reference at `v_c` = 0.4 with the velocity planner's accelerations
+    /// ([`ConstantSpeedSettings::default`]).
+    pub fn paper() -> Self {
+        let pid = PidTrackingSettings::default();
+        Self {
+            pid_v_gains: pid.v_gains,
+            pid_w_gains: pid.w_gains,
+            astar: ConstantSpeedSettings::default(),
         }
+    }
+
+    /// Checks every field (the gains by [`PidGains::validate`], the timing by
+    /// [`ConstantSpeedSettings::validate`]).
+    ///
+    /// # Errors
+    /// [`BadSetting`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), BadSetting> {
+        self.pid_v_gains.validate()?;
+        self.pid_w_gains.validate()?;
+        self.astar.validate()
+    }
+}
+
+impl Default for BaselineSettings {
+    /// [`BaselineSettings::TUNED`].
+    fn default() -> Self {
+        Self::TUNED
     }
 }
 
@@ -71,26 +146,60 @@ pub struct ScenarioSettings {
     pub tracking: TrackingSettings,
     /// PID tracker (scheme a); its limits are replaced by the route's.
     pub pid: PidTrackingSettings,
+    /// Timing of scheme b's constant-speed reference along the route's A* legs.
+    pub astar: ConstantSpeedSettings,
     /// Simulator (all schemes); the trackers' pose filters take its velocity response.
     pub sim: SimSettings,
+    /// The tuned baselines' values, applied by [`ScenarioSettings::tuned`] (not used
+    /// otherwise). Default [`BaselineSettings::TUNED`].
+    pub baselines: BaselineSettings,
 }
 
 impl Default for ScenarioSettings {
-    /// The paper's planners and weights; the controllers with [`ScenarioSettings::lag_aware`].
+    /// The paper's planners and weights; the controllers with [`ScenarioSettings::tuned`]
+    /// (the lag-aware trackers, the tuned baselines).
     fn default() -> Self {
-        Self::plain().lag_aware()
+        Self::plain().tuned()
     }
 }
 
 impl ScenarioSettings {
     /// The paper's controllers as they are: the MPC starts from the measured pose and applies
-    /// `u_0`; the PID feeds forward the reference at `t`.
+    /// `u_0`; the PID feeds forward the reference at `t`, with the gains as printed; scheme b's
+    /// reference runs at Algorithm 1's `v_c` with the velocity planner's accelerations.
     pub fn plain() -> Self {
+        let route = RouteSettings::default();
         Self {
-            route: RouteSettings::default(),
+            route,
             tracking: TrackingSettings::default(),
             pid: PidTrackingSettings::default(),
+            astar: ConstantSpeedSettings {
+                speed_mps: route.smoothing.v_c,
+                accel_mps2: route.velocity.accel_mps2,
+                stop_angle_rad: f64::INFINITY,
+                turn_rate_radps: route.limits.w_max,
+                angular_accel_radps2: route.velocity.angular_accel_radps2,
+            },
             sim: SimSettings::default(),
+            baselines: BaselineSettings::TUNED,
+        }
+    }
+
+    /// The tuned baselines: [`ScenarioSettings::lag_aware`] (a user tuning a baseline keeps
+    /// the additions that help it, and MPC + MPC has them), then the PID tracker's gains and
+    /// scheme b's reference timing of [`ScenarioSettings::baselines`]. The MPC weights, the A*
+    /// path and the planners stay as they are: shared by the three schemes.
+    pub fn tuned(self) -> Self {
+        let s = self.lag_aware();
+        let b = s.baselines;
+        Self {
+            pid: PidTrackingSettings {
+                v_gains: b.pid_v_gains,
+                w_gains: b.pid_w_gains,
+                ..s.pid
+            },
+            astar: b.astar,
+            ..s
         }
     }
 
@@ -150,7 +259,37 @@ impl ScenarioSettings {
         let (tracking, pid) = self.trackers();
         tracking.validate()?;
         pid.validate()?;
+        self.astar.validate()?;
+        let l = &self.route.limits;
+        if self.astar.speed_mps > l.v_max.min(l.v_lim) {
+            return Err(BadSetting::new(
+                "astar.speed_mps",
+                self.astar.speed_mps,
+                "must be <= the route's v_max and v_lim",
+            ));
+        }
+        self.baselines.validate()?;
         self.sim.validate()
+    }
+
+    /// The reference `scheme` tracks on `plan`: the MPC-planned one for (a) and (c), for (b)
+    /// the raw A* legs timed by [`ScenarioSettings::astar`].
+    ///
+    /// # Errors
+    /// [`ScenarioError::Reference`] when scheme b's reference cannot be formed (bad timing).
+    pub fn reference(
+        &self,
+        plan: &PlannedRoute,
+        scheme: Scheme,
+    ) -> Result<Trajectory, ScenarioError> {
+        match scheme {
+            Scheme::AstarMpc => Ok(constant_speed_trajectory(
+                &plan.legs,
+                &self.astar,
+                &self.route.limits,
+            )?),
+            Scheme::MpcPid | Scheme::MpcMpc => Ok(plan.mpc_reference.clone()),
+        }
     }
 }
 
@@ -172,6 +311,9 @@ pub enum ScenarioError {
     /// The simulator.
     #[error("{0}")]
     Sim(#[from] SimError),
+    /// Scheme b's constant-speed reference.
+    #[error("constant-speed reference: {0}")]
+    Reference(#[from] TrajectoryError),
 }
 
 /// Plans the paper's scenario on [`warehouse::paper_map`] with [`warehouse::paper_poses`]:
@@ -189,6 +331,8 @@ pub fn plan_paper(settings: &ScenarioSettings) -> Result<PlannedRoute, RouteErro
 pub struct SchemeRun {
     /// Which scheme.
     pub scheme: Scheme,
+    /// The reference it tracked ([`ScenarioSettings::reference`]).
+    pub reference: Trajectory,
     /// The simulator's report (every pose after the first checked as a goal, B and C for the
     /// paper's task; the driven path against the footprint grid).
     pub report: RunReport,
@@ -263,18 +407,20 @@ pub fn run_scheme(
 ) -> Result<SchemeRun, ScenarioError> {
     settings.validate()?;
     let (tracking, pid) = settings.trackers();
+    let reference = settings.reference(plan, scheme)?;
     let (report, tick_time_us) = match scheme {
         Scheme::MpcPid => {
-            let mut c = PidTracker::new(scheme.reference(plan), pid)?;
+            let mut c = PidTracker::new(&reference, pid)?;
             run_timed(&mut c, plan, settings)?
         }
         Scheme::AstarMpc | Scheme::MpcMpc => {
-            let mut c = TrackingMpc::new(scheme.reference(plan), tracking)?;
+            let mut c = TrackingMpc::new(&reference, tracking)?;
             run_timed(&mut c, plan, settings)?
         }
     };
     Ok(SchemeRun {
         scheme,
+        reference,
         report,
         tick_time_us,
     })

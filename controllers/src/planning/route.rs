@@ -11,16 +11,19 @@
 //! ([`end_at_goal`]); the legs' poses are joined as `agv plan` joins them (each leg's start and
 //! goal pose at the same positions as its first and last states, so the velocity planner turns
 //! in place there, e.g. back at B), then [`velocity::plan`] (`equ:poly` .. `equ:final_T`).
-//! The raw A* legs also give the constant-speed reference of Table I's scheme (b)
-//! ([`constant_speed_trajectory`]).
+//! The raw A* legs ([`PlannedRoute::legs`]) also give the constant-speed reference of Table I's
+//! scheme (b) ([`constant_speed_trajectory`]), timed by the scheme's own settings when it runs
+//! ([`crate::experiments::table1`]).
+//!
+//! [`constant_speed_trajectory`]: super::constant_speed::constant_speed_trajectory
 
 use super::astar;
-use super::constant_speed::{constant_speed_trajectory, RawLeg};
+use super::constant_speed::RawLeg;
 use super::map::{InflatedGrid, MapError, OccupancyGrid};
 use super::smoothing::{
     smooth_free, smooth_on_map, SmoothStatus, SmoothingError, SmoothingSettings,
 };
-use super::velocity::{self, Trajectory, TrajectoryError, VelocityError, VelocitySettings};
+use super::velocity::{self, Trajectory, VelocityError, VelocitySettings};
 use super::warehouse::{self, PAPER_INFLATION_M};
 use crate::geometry::{wrap_angle, Pose};
 use agv_runtime::limits::KinematicLimits;
@@ -92,9 +95,6 @@ pub enum RouteError {
     /// Velocity planning.
     #[error("velocity planning: {0}")]
     Velocity(#[from] VelocityError),
-    /// The constant-speed reference of scheme (b).
-    #[error("constant-speed reference: {0}")]
-    Trajectory(#[from] TrajectoryError),
     /// Fewer than two poses: a route needs a start and at least one goal.
     #[error("a scenario needs at least 2 poses (a start and a goal), found {found}")]
     TooFewPoses {
@@ -136,7 +136,8 @@ pub struct PlannedRoute {
     pub smoothing: Vec<LegSmoothing>,
     /// The task's poses: the start, then the goals in order (A, B, C for the paper's task).
     pub poses: Vec<Pose>,
-    /// The raw A* legs.
+    /// The raw A* legs (scheme b's reference is timed along them,
+    /// [`constant_speed_trajectory`](super::constant_speed::constant_speed_trajectory)).
     pub legs: Vec<RawLeg>,
     /// The smoothed states of all legs.
     pub smoothed: Vec<[f64; 3]>,
@@ -145,8 +146,6 @@ pub struct PlannedRoute {
     /// The MPC-planned reference: Algorithm 1, then the velocity planner (schemes a and c of
     /// Table I, and the hierarchy).
     pub mpc_reference: Trajectory,
-    /// The raw A* legs at constant speed ([`constant_speed_trajectory`], scheme b).
-    pub astar_reference: Trajectory,
     /// Planning wall time (A*, smoothing, velocity planning) (ms).
     pub planning_time_ms: f64,
 }
@@ -202,7 +201,7 @@ pub fn end_at_goal(mut states: Vec<[f64; 3]>, goal: [f64; 2]) -> Vec<[f64; 3]> {
 /// leg between each two consecutive poses, each planned as described in the
 /// [module docs](self) (A* on the map inflated by [`RouteSettings::inflation_m`], Algorithm 1
 /// with corridors or the checked corridor-free fallback, the leg ended at its goal), the legs
-/// joined and velocity-planned; plus the constant-speed A* reference of scheme (b).
+/// joined and velocity-planned; the raw A* legs kept for scheme (b).
 ///
 /// # Errors
 /// [`RouteError::Setting`] for bad settings; [`RouteError::TooFewPoses`] for fewer than 2
@@ -266,12 +265,6 @@ pub fn plan_route(
         });
     }
     let mpc_reference = velocity::plan(&all_poses, &settings.limits, &settings.velocity)?;
-    let astar_reference = constant_speed_trajectory(
-        &legs,
-        settings.smoothing.v_c,
-        &settings.limits,
-        settings.velocity.angular_accel_radps2,
-    )?;
     Ok(PlannedRoute {
         grid,
         footprint,
@@ -281,7 +274,6 @@ pub fn plan_route(
         smoothed,
         smoothing_status: status,
         mpc_reference,
-        astar_reference,
         planning_time_ms: t0.elapsed().as_secs_f64() * 1e3,
     })
 }

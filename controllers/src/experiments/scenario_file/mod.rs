@@ -47,6 +47,14 @@
 //! heading_deg = 0.5          # or heading_rad
 //! velocity_mps = 0.001
 //! velocity_radps = 0.003
+//!
+//! [baselines.mpc_pid]        # Table I's tuned baselines (agv tune-baselines)
+//! v_kp = 1.0                 # the PID tracker's speed loop k_P, k_I, k_D
+//! w_kp = 2.0                 # and its turn-rate loop's: w_kp, w_ki, w_kd
+//!
+//! [baselines.astar_mpc]
+//! speed_mps = 0.2            # v_c of the constant-speed A* reference
+//! accel_mps2 = 0.3           # its ramps at the legs' ends
 //! ```
 //!
 //! Everything but `[map]` and `[[waypoints]]` is optional, with the paper's values as defaults
@@ -64,8 +72,9 @@ mod resolve;
 mod schema;
 
 pub use schema::{
-    ActuationKey, BuiltinMap, ControllerSection, LimitsSection, LoadSection, MapSection,
-    MotorSection, NoiseSection, ScenarioFile, VehicleSection, Waypoint,
+    ActuationKey, AstarBaselineSection, BaselinesSection, BuiltinMap, ControllerSection,
+    LimitsSection, LoadSection, MapSection, MotorSection, NoiseSection, PidBaselineSection,
+    ScenarioFile, VehicleSection, Waypoint,
 };
 
 use super::table1::ScenarioSettings;

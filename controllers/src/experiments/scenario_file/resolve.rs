@@ -3,12 +3,12 @@
 //! paper's default, and the settings assembled.
 
 use super::schema::{
-    ActuationKey, ControllerSection, LimitsSection, LoadSection, MapSection, NoiseSection,
-    ScenarioFile, VehicleSection, Waypoint,
+    ActuationKey, BaselinesSection, ControllerSection, LimitsSection, LoadSection, MapSection,
+    NoiseSection, ScenarioFile, VehicleSection, Waypoint,
 };
 use super::{MapSource, Scenario, ScenarioFileError, CONTROLLER_FREQUENCY_HZ};
 use crate::control::tracking::HORIZON;
-use crate::experiments::table1::ScenarioSettings;
+use crate::experiments::table1::{BaselineSettings, ScenarioSettings};
 use crate::geometry::Pose;
 use crate::planning::map::OccupancyGrid;
 use crate::planning::route::RouteSettings;
@@ -316,6 +316,50 @@ impl NoiseSection {
     }
 }
 
+impl BaselinesSection {
+    /// `[baselines]`: gains within `0 <= k <= 100`, the reference's speed within the
+    /// scenario's `limits`, its acceleration within `0 < a <= 10`.
+    fn resolve(&self, limits: &KinematicLimits) -> Result<BaselineSettings, ScenarioFileError> {
+        let d = BaselineSettings::TUNED;
+        let (p, a) = (&self.mpc_pid, &self.astar_mpc);
+        let gain = Range::closed(0.0, 100.0);
+        let mut b = d;
+        b.pid_v_gains.k_p = gain.get("baselines.mpc_pid.v_kp", p.v_kp, d.pid_v_gains.k_p)?;
+        b.pid_v_gains.k_i = gain.get("baselines.mpc_pid.v_ki", p.v_ki, d.pid_v_gains.k_i)?;
+        b.pid_v_gains.k_d = gain.get("baselines.mpc_pid.v_kd", p.v_kd, d.pid_v_gains.k_d)?;
+        b.pid_w_gains.k_p = gain.get("baselines.mpc_pid.w_kp", p.w_kp, d.pid_w_gains.k_p)?;
+        b.pid_w_gains.k_i = gain.get("baselines.mpc_pid.w_ki", p.w_ki, d.pid_w_gains.k_i)?;
+        b.pid_w_gains.k_d = gain.get("baselines.mpc_pid.w_kd", p.w_kd, d.pid_w_gains.k_d)?;
+        let v_hi = limits.v_max.min(limits.v_lim);
+        b.astar.speed_mps = Range::closed(MIN_SPEED, v_hi)
+            .note("limits.max_linear_vel and limits.diamond_v_lim")
+            .get(
+                "baselines.astar_mpc.speed_mps",
+                a.speed_mps,
+                d.astar.speed_mps.min(v_hi),
+            )?;
+        b.astar.accel_mps2 = Range::positive(10.0).get(
+            "baselines.astar_mpc.accel_mps2",
+            a.accel_mps2,
+            d.astar.accel_mps2,
+        )?;
+        b.astar.turn_rate_radps = Range::positive(limits.w_max)
+            .note("limits.max_angular_vel")
+            .get(
+                "baselines.astar_mpc.turn_rate_radps",
+                a.turn_rate_radps,
+                d.astar.turn_rate_radps.min(limits.w_max),
+            )?;
+        b.astar.stop_angle_rad = match a.stop_angle_rad {
+            Some(x) => Range::closed(0.0, 4.0)
+                .note("above pi: no stops")
+                .check("baselines.astar_mpc.stop_angle_rad", x)?,
+            None => d.astar.stop_angle_rad,
+        };
+        Ok(b)
+    }
+}
+
 /// `[[waypoints]]`: at least two, finite and within a megametre, headings within a turn.
 fn resolve_waypoints(waypoints: &[Waypoint]) -> Result<Vec<Pose>, ScenarioFileError> {
     if waypoints.len() < 2 {
@@ -419,6 +463,8 @@ impl ScenarioFile {
         };
         route.smoothing.v_c = route.smoothing.v_c.min(limits.v_max).min(limits.v_lim);
         kinematic.route = route;
+        kinematic.astar.speed_mps = route.smoothing.v_c;
+        kinematic.baselines = self.baselines.resolve(&limits)?;
         kinematic.tracking.limits = limits;
         kinematic.pid.limits = limits;
         kinematic.sim.position_noise_m = noise.position_m;

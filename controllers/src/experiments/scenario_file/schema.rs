@@ -30,6 +30,57 @@ pub struct ScenarioFile {
     pub noise: NoiseSection,
     /// Seed of all noise. Default 1.
     pub seed: Option<u64>,
+    /// The tuned baselines of Table I.
+    #[serde(default)]
+    pub baselines: BaselinesSection,
+}
+
+/// `[baselines]`: the baselines' own parts of Table I at the values `agv tune-baselines`
+/// found ([`BaselineSettings`](crate::experiments::table1::BaselineSettings)); every key
+/// defaults to [`BaselineSettings::TUNED`](crate::experiments::table1::BaselineSettings::TUNED).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaselinesSection {
+    /// `[baselines.mpc_pid]`: the PID tracker's gains.
+    #[serde(default)]
+    pub mpc_pid: PidBaselineSection,
+    /// `[baselines.astar_mpc]`: the constant-speed reference's timing.
+    #[serde(default)]
+    pub astar_mpc: AstarBaselineSection,
+}
+
+/// `[baselines.mpc_pid]`: `(k_P, k_I, k_D)` of the speed loop (`v_*`) and of the turn-rate
+/// loop (`w_*`).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidBaselineSection {
+    /// Speed loop `k_P` ((m/s) / m).
+    pub v_kp: Option<f64>,
+    /// Speed loop `k_I` ((m/s) / (m s)).
+    pub v_ki: Option<f64>,
+    /// Speed loop `k_D` ((m/s) s / m).
+    pub v_kd: Option<f64>,
+    /// Turn-rate loop `k_P` ((rad/s) / rad).
+    pub w_kp: Option<f64>,
+    /// Turn-rate loop `k_I`.
+    pub w_ki: Option<f64>,
+    /// Turn-rate loop `k_D`.
+    pub w_kd: Option<f64>,
+}
+
+/// `[baselines.astar_mpc]`: the timing of scheme b's constant-speed reference.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AstarBaselineSection {
+    /// Cruise speed `v_c` (m/s).
+    pub speed_mps: Option<f64>,
+    /// Acceleration of the ramps at each leg's ends (m/s^2).
+    pub accel_mps2: Option<f64>,
+    /// Peak turn rate of the in-place turns (rad/s).
+    pub turn_rate_radps: Option<f64>,
+    /// Corners turning by more than this are stopped at and turned in place (rad; above pi:
+    /// none).
+    pub stop_angle_rad: Option<f64>,
 }
 
 /// `[map]`: exactly one of `builtin` and `file`.

@@ -47,7 +47,7 @@ pub const LIMITER_GAIN: f64 = 20.0;
 /// themselves. The reference cruises below them
 /// ([`crate::sim::hierarchy::HierarchySettings::cruise_fraction`]), so the MPC can still catch
 /// up; a margin of 0.005 let the turn rate reach 1.012 `w_max` (seed 1, case 2).
-pub const LIMITER_MARGIN: f64 = -0.01;
+pub const LIMITER_MARGIN: f64 = -0.02;
 
 /// A pose from localisation, the input of [`HierarchyController::step_high`].
 #[repr(C)]

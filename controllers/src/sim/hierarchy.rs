@@ -71,7 +71,7 @@ pub struct HierarchySettings {
 /// 0.001 m/s and 0.003 rad/s, which the deadbeat loop turns into a jitter of the true velocity
 /// of about +-0.01 (2.5 % of `w_max`) at a steady command; a reference cruising at the limit
 /// would put the vehicle beyond 1.01 times its limits.
-pub const CRUISE_FRACTION: f64 = 0.97;
+pub const CRUISE_FRACTION: f64 = 0.96;
 
 /// The reference [`run_hierarchy_with`] tracks on `plan`: `plan.mpc_reference`, or with
 /// [`HierarchySettings::cruise_fraction`] below 1 the path re-timed at that fraction of the

@@ -43,10 +43,11 @@ pub const LOW_TICK_S: f64 = HIGH_TICK_S / LOW_TICKS as f64;
 /// that cruises at it (seed 1, 0 kg: e_max 0.033 m against 0.011 without it); at 50/s the
 /// noise on the measurement reaches the caps (diamond 1.018).
 pub const LIMITER_GAIN: f64 = 20.0;
-/// Margin of the speed limiter's caps ([`VelocityEnvelope::margin`]): the caps are the limits
-/// themselves. The reference cruises below them
-/// ([`crate::sim::hierarchy::HierarchySettings::cruise_fraction`]), so the MPC can still catch
-/// up; a margin of 0.005 let the turn rate reach 1.012 `w_max` (seed 1, case 2).
+/// Margin of the speed limiter's caps ([`VelocityEnvelope::margin`]): the caps are 0.98 of the
+/// limits, since the noise on the measured velocities (0.003 rad/s) makes the true turn rate
+/// jitter by about 0.01 rad/s around a steady cap. The reference cruises lower still
+/// ([`HierarchyControllerSettings::cruise_fraction`]), so the MPC can catch up.
+/// Caps at 0.99 with a cruise at 0.97 let a debug-profile case-2 run reach 1.015 `w_max`.
 pub const LIMITER_MARGIN: f64 = -0.02;
 
 /// A pose from localisation, the input of [`HierarchyController::step_high`].
@@ -180,7 +181,20 @@ pub struct HierarchyControllerSettings {
     /// The true vehicle kept inside the tracking MPC's kinematic limits by the low level
     /// ([`VelocityEnvelope`]). Default `true`.
     pub speed_limiter: bool,
+    /// References are timed at this fraction of the tracking limits' `v_max`, `w_max`, `v_lim`
+    /// (by the planner for the simulated runs, `sim::hierarchy::hierarchy_reference`, and by
+    /// the controller when it re-times the rest after a stop); the MPC and the speed limiter
+    /// keep the full limits, the margin between is room to catch up. 1: at the limits. Must
+    /// be in `[0.5, 1]`. Default [`CRUISE_FRACTION`].
+    pub cruise_fraction: f64,
 }
+
+/// Default [`HierarchyControllerSettings::cruise_fraction`]: the measured velocities carry
+/// noise of 0.001 m/s and 0.003 rad/s, which the deadbeat loop turns into a jitter of the true
+/// velocity of about +-0.01 (2.5 % of `w_max`) at a steady command, so a reference cruising at
+/// the limit would put the vehicle beyond 1.01 times its limits. 0.96 leaves 2 % below the
+/// speed limiter's caps ([`LIMITER_MARGIN`]) for the MPC to catch up.
+pub const CRUISE_FRACTION: f64 = 0.96;
 
 /// The tracking MPC's settings for the hierarchy: the paper's MPC with the [`PoseFilter`]
 /// (gain 0.3), retuned to the RESO low level, whose held-slope command feed-forward
@@ -219,6 +233,7 @@ impl Default for HierarchyControllerSettings {
             replan_velocity: VelocitySettings::default(),
             adaptive_b0: true,
             speed_limiter: true,
+            cruise_fraction: CRUISE_FRACTION,
         }
     }
 }
@@ -299,6 +314,12 @@ impl HierarchyControllerSettings {
         self.effective_tracking().validate()?;
         self.effective_reso().validate()?;
         self.supervisor.validate()?;
+        agv_runtime::setting::require(
+            (0.5..=1.0).contains(&self.cruise_fraction),
+            "cruise_fraction",
+            self.cruise_fraction,
+            "must be in [0.5, 1]",
+        )?;
         positive("max_pose_age_s", self.max_pose_age_s)
     }
 }
@@ -408,7 +429,14 @@ impl HierarchyController {
         let mut poses = Vec::with_capacity(s.len() - best + 1);
         poses.push(start);
         poses.extend(s[best + 1..].iter().map(TrajectorySample::pose));
-        let limits = self.mpc.settings().limits;
+        let l = self.mpc.settings().limits;
+        let f = self.settings.cruise_fraction;
+        let limits = agv_runtime::limits::KinematicLimits {
+            v_max: f * l.v_max,
+            w_max: f * l.w_max,
+            v_lim: f * l.v_lim,
+            ..l
+        };
         match crate::planning::velocity::plan(&poses, &limits, &self.settings.replan_velocity) {
             Ok(tr) if poses.len() >= 2 => {
                 self.mpc.set_trajectory(&tr);

@@ -156,7 +156,7 @@ pub struct PlannedRoute {
 impl PlannedRoute {
     /// The MPC-planned path timed again by the velocity planner for `limits` and `velocity`:
     /// e.g. a cruise below the vehicle's limits, so that a tracker has room to catch up
-    /// ([`crate::sim::hierarchy::HierarchySettings::cruise_fraction`]).
+    /// (`HierarchyControllerSettings::cruise_fraction` of the controller).
     ///
     /// # Errors
     /// [`VelocityError`] from the planner.

@@ -33,7 +33,7 @@ use crate::planning::route::PlannedRoute;
 use crate::planning::velocity::Trajectory;
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::plant::{NoiseSettings, Plant, PlantSettings, VehicleState};
-use agv_runtime::setting::{non_negative, positive, require, BadSetting};
+use agv_runtime::setting::{non_negative, positive, BadSetting};
 
 /// Settings of [`Hierarchy`] and [`run_hierarchy_with`]: the controller, and the world around
 /// it (load, noise, run length, goal tolerances).
@@ -59,23 +59,11 @@ pub struct HierarchySettings {
     pub goal_tolerance_m: f64,
     /// Goal tolerance on heading (rad). Default 0.05.
     pub goal_tolerance_rad: f64,
-    /// The reference the hierarchy tracks is the plan's path timed by the velocity planner
-    /// (`controller.replan_velocity`) at this fraction of the tracking limits' `v_max`,
-    /// `w_max` and `v_lim` ([`hierarchy_reference`]); the MPC and the speed limiter keep the
-    /// full limits, the margin between is room to catch up. 1: the plan's own
-    /// `mpc_reference`. Must be in `[0.5, 1]`. Default [`CRUISE_FRACTION`].
-    pub cruise_fraction: f64,
 }
 
-/// Default [`HierarchySettings::cruise_fraction`]: the measured velocities carry noise of
-/// 0.001 m/s and 0.003 rad/s, which the deadbeat loop turns into a jitter of the true velocity
-/// of about +-0.01 (2.5 % of `w_max`) at a steady command; a reference cruising at the limit
-/// would put the vehicle beyond 1.01 times its limits.
-pub const CRUISE_FRACTION: f64 = 0.96;
-
 /// The reference [`run_hierarchy_with`] tracks on `plan`: `plan.mpc_reference`, or with
-/// [`HierarchySettings::cruise_fraction`] below 1 the path re-timed at that fraction of the
-/// limits.
+/// [`HierarchyControllerSettings::cruise_fraction`] below 1 the path re-timed at that fraction
+/// of the limits.
 ///
 /// # Errors
 /// [`SimError::Reference`] if the velocity planner fails.
@@ -83,7 +71,7 @@ pub fn hierarchy_reference(
     plan: &PlannedRoute,
     settings: &HierarchySettings,
 ) -> Result<Trajectory, SimError> {
-    let f = settings.cruise_fraction;
+    let f = settings.controller.cruise_fraction;
     if f >= 1.0 {
         return Ok(plan.mpc_reference.clone());
     }
@@ -109,7 +97,6 @@ impl Default for HierarchySettings {
             settle_s: 3.0,
             goal_tolerance_m: 0.05,
             goal_tolerance_rad: 0.05,
-            cruise_fraction: CRUISE_FRACTION,
         }
     }
 }
@@ -161,12 +148,6 @@ impl HierarchySettings {
         non_negative("settle_s", self.settle_s)?;
         positive("goal_tolerance_m", self.goal_tolerance_m)?;
         positive("goal_tolerance_rad", self.goal_tolerance_rad)?;
-        require(
-            (0.5..=1.0).contains(&self.cruise_fraction),
-            "cruise_fraction",
-            self.cruise_fraction,
-            "must be in [0.5, 1]",
-        )?;
         self.plant_settings().validate()
     }
 }

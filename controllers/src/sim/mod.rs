@@ -35,7 +35,7 @@ pub enum SimError {
     #[error("fault: {0}")]
     Fault(String),
     /// The velocity planner could not time the reference
-    /// ([`hierarchy::HierarchySettings::cruise_fraction`]).
+    /// ([`crate::control::hierarchy::HierarchyControllerSettings::cruise_fraction`]).
     #[error("reference: {0}")]
     Reference(#[from] crate::planning::velocity::VelocityError),
 }

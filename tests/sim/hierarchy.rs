@@ -4,8 +4,8 @@
 //!
 //! Bounds are 1.5x the figures measured with seed 1 (the same in the dev and release
 //! profiles); the paper's experiment (0.071 / 0.019 m at 0 kg, 0.105 / 0.029 m at 60 kg) must
-//! be beaten. They hold seed 1 only: e_max depends on the noise draw (seeds 2-7 gave 0.010 to
-//! 0.025 m, e_mean 0.0046 to 0.0057 m, every goal reached). The figures are printed by
+//! be beaten. They hold seed 1 only: e_max depends on the noise draw (the sweep of
+//! `the_true_vehicle_stays_inside_its_limits`, seeds 1-4, 0-90 kg: 0.0101 to 0.0129 m). The figures are printed by
 //! `cargo run --release -p agv-controllers --example hierarchy_figures`; the allocation-free
 //! tick is checked in `tests/alloc_hierarchy.rs`.
 
@@ -25,11 +25,12 @@ const LOADS: [Load; 3] = [
     Load::Case2,
 ];
 
-/// Measured with seed 1 (dev profile): `[e_max, e_mean, e_rmse]` per load of [`LOADS`].
+/// Measured with seed 1 (dev profile, the defaults of issue 12: adaptive `b0`, speed limiter,
+/// reference at 0.96 of the limits): `[e_max, e_mean, e_rmse]` per load of [`LOADS`].
 const MEASURED: [[f64; 3]; 3] = [
-    [0.00999, 0.00487, 0.00533],
-    [0.01255, 0.00499, 0.00547],
-    [0.01549, 0.00516, 0.00566],
+    [0.01093, 0.00351, 0.00409],
+    [0.01137, 0.00351, 0.00409],
+    [0.01182, 0.00351, 0.00408],
 ];
 
 /// The paper's experiment, `[e_max, e_mean]`, at 0 kg and 60 kg.

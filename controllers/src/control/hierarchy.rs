@@ -24,6 +24,7 @@ use super::supervisor::{Supervisor, SupervisorSettings, TickFacts};
 use super::tracker::Tracker;
 use super::tracking::{TrackingError, TrackingMpc, TrackingSettings};
 use crate::planning::velocity::{Trajectory, TrajectorySample, VelocitySettings};
+use agv_runtime::limits::KinematicLimits;
 use agv_runtime::observer::{
     PayloadAdaptation, ResoController, ResoError, ResoSettings, SampleStatus, VelocityEnvelope,
 };
@@ -182,10 +183,10 @@ pub struct HierarchyControllerSettings {
     /// ([`VelocityEnvelope`]). Default `true`.
     pub speed_limiter: bool,
     /// References are timed at this fraction of the tracking limits' `v_max`, `w_max`, `v_lim`
-    /// (by the planner for the simulated runs, `sim::hierarchy::hierarchy_reference`, and by
-    /// the controller when it re-times the rest after a stop); the MPC and the speed limiter
-    /// keep the full limits, the margin between is room to catch up. 1: at the limits. Must
-    /// be in `[0.5, 1]`. Default [`CRUISE_FRACTION`].
+    /// ([`HierarchyControllerSettings::cruise_limits`]: by the planner that gives the
+    /// reference, and by the controller when it re-times the rest after a stop); the MPC and
+    /// the speed limiter keep the full limits, the margin between is room to catch up. 1: at
+    /// the limits. Must be in `[0.5, 1]`. Default [`CRUISE_FRACTION`].
     pub cruise_fraction: f64,
 }
 
@@ -258,6 +259,18 @@ impl HierarchyControllerSettings {
     /// The RESO's per-wheel output limit: the torque limit (N m) or the voltage limit (V).
     pub fn wheel_output_max(&self) -> f64 {
         self.params.wheel_input_max(self.actuation)
+    }
+
+    /// The limits references are timed for: the tracking limits' `v_max`, `w_max` and `v_lim`
+    /// times [`HierarchyControllerSettings::cruise_fraction`].
+    pub fn cruise_limits(&self) -> KinematicLimits {
+        let (l, f) = (self.tracking.limits, self.cruise_fraction);
+        KinematicLimits {
+            v_max: f * l.v_max,
+            w_max: f * l.w_max,
+            v_lim: f * l.v_lim,
+            ..l
+        }
     }
 
     /// The tracking MPC's settings as the controller runs them (`tick_s` = [`HIGH_TICK_S`]).
@@ -429,14 +442,7 @@ impl HierarchyController {
         let mut poses = Vec::with_capacity(s.len() - best + 1);
         poses.push(start);
         poses.extend(s[best + 1..].iter().map(TrajectorySample::pose));
-        let l = self.mpc.settings().limits;
-        let f = self.settings.cruise_fraction;
-        let limits = agv_runtime::limits::KinematicLimits {
-            v_max: f * l.v_max,
-            w_max: f * l.w_max,
-            v_lim: f * l.v_lim,
-            ..l
-        };
+        let limits = self.settings.cruise_limits();
         match crate::planning::velocity::plan(&poses, &limits, &self.settings.replan_velocity) {
             Ok(tr) if poses.len() >= 2 => {
                 self.mpc.set_trajectory(&tr);

@@ -12,8 +12,7 @@
 //! goal pose at the same positions as its first and last states, so the velocity planner turns
 //! in place there, e.g. back at B), then [`velocity::plan`] (`equ:poly` .. `equ:final_T`).
 //! The raw A* legs ([`PlannedRoute::legs`]) also give the constant-speed reference of Table I's
-//! scheme (b) ([`constant_speed_trajectory`]), timed by the scheme's own settings when it runs
-//! ([`crate::experiments::table1`]).
+//! scheme (b) ([`constant_speed_trajectory`]), timed by the scheme's own settings when it runs.
 //!
 //! [`constant_speed_trajectory`]: super::constant_speed::constant_speed_trajectory
 

@@ -31,7 +31,6 @@ use crate::control::hierarchy::{
 use crate::geometry::Pose;
 use crate::planning::route::PlannedRoute;
 use crate::planning::velocity::Trajectory;
-use agv_runtime::limits::KinematicLimits;
 use agv_runtime::plant::{NoiseSettings, Plant, PlantSettings, VehicleState};
 use agv_runtime::setting::{non_negative, positive, BadSetting};
 
@@ -71,18 +70,11 @@ pub fn hierarchy_reference(
     plan: &PlannedRoute,
     settings: &HierarchySettings,
 ) -> Result<Trajectory, SimError> {
-    let f = settings.controller.cruise_fraction;
-    if f >= 1.0 {
+    let c = &settings.controller;
+    if c.cruise_fraction >= 1.0 {
         return Ok(plan.mpc_reference.clone());
     }
-    let l = settings.controller.tracking.limits;
-    let cruise = KinematicLimits {
-        v_max: f * l.v_max,
-        w_max: f * l.w_max,
-        v_lim: f * l.v_lim,
-        ..l
-    };
-    Ok(plan.mpc_reference_for(&cruise, &settings.controller.replan_velocity)?)
+    Ok(plan.mpc_reference_for(&c.cruise_limits(), &c.replan_velocity)?)
 }
 
 impl Default for HierarchySettings {

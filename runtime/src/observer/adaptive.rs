@@ -279,9 +279,10 @@ impl<T: Real> PayloadEstimator<T> {
     }
 
     /// One sample: the finite measurements `(v, omega)` of this step and the inputs
-    /// `(u_v, u_omega)` applied over the previous one. Allocation: none.
+    /// `(u_v, u_omega)` applied over the previous one; returns [`PayloadEstimator::b0`] after
+    /// it. Allocation: none.
     #[inline]
-    pub fn update(&mut self, v: T, omega: T, u_prev: [T; 2]) {
+    pub fn update(&mut self, v: T, omega: T, u_prev: [T; 2]) -> [T; 2] {
         let n = self.settings.window;
         let (h, l) = (self.h, self.lambda);
         // The back-EMF of the previous step's speed, as the input saw it.
@@ -291,6 +292,7 @@ impl<T: Real> PayloadEstimator<T> {
         self.v.push(v, uv, n, [h, l, self.min_exc[0], b0[0]]);
         self.omega
             .push(omega, uw, n, [h, l, self.min_exc[1], b0[1]]);
+        self.b0()
     }
 
     /// A sample was missing (non-finite) on channel `0` (v) or `1` (omega): its windows

@@ -485,16 +485,16 @@ impl<T: Real> ResoController<T> {
         let (rv, rv_dot) = self.cmd_v.sample(mode, alpha, inv_tau, h);
         let (rw, rw_dot) = self.cmd_omega.sample(mode, alpha, inv_tau, h);
         if let Some(est) = &mut self.estimator {
-            if v.is_finite() && omega.is_finite() {
-                est.update(v, omega, self.last_u);
+            let [b0_v, b0_w] = if v.is_finite() && omega.is_finite() {
+                est.update(v, omega, self.last_u)
             } else {
                 for (ch, x) in [(0, v), (1, omega)] {
                     if !x.is_finite() {
                         est.skip(ch);
                     }
                 }
-            }
-            let [b0_v, b0_w] = est.b0();
+                est.b0()
+            };
             self.v.set_b0(b0_v);
             self.omega.set_b0(b0_w);
         }

@@ -244,6 +244,8 @@ impl<T: Real> ResoChannel<T> {
         self.eta = eta;
         self.xi_hat = self.a * (eta - self.s);
         let feedback = self.k * (eta - r);
+        // Without bounds, `eq6` in its own order of operations, so that the unbounded
+        // controller's outputs are the same to the last bit as before the bounds existed.
         let psi = if accel_lo == T::NEG_INFINITY && accel_hi == T::INFINITY {
             (feedback - self.xi_hat + r_dot) * self.inv_b0
         } else {

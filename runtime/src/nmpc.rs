@@ -432,6 +432,12 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
         }
         let has_solution = self.has_solution;
         let settings = self.settings;
+        // The real-time iteration's receding-horizon start goes to the QP as its own shifted
+        // start: a solver that keeps a working set (the dual active set) starts from the last
+        // one shifted, which a budget-capped solve has carried on.
+        let hot = settings.mode == NmpcMode::RealTimeIteration
+            && matches!(start, NmpcStart::Shifted)
+            && has_solution;
         let qp = &mut self.qp;
         let mut v = view(h, self.buf.as_mut());
         match start {
@@ -483,7 +489,12 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
                 info.status = SolveStatus::NumericalError;
                 break;
             }
-            let qi = qp.solve_flat(z0, refs, u_ref, u_prev, WarmStart::Given(v.u));
+            let warm = if hot {
+                WarmStart::Shifted
+            } else {
+                WarmStart::Given(v.u)
+            };
+            let qi = qp.solve_flat(z0, refs, u_ref, u_prev, warm);
             info.sqp_iterations = it + 1;
             info.qp_iterations += qi.iterations;
             // No usable QP step: a non-finite value, no model, or linearised constraints
@@ -506,9 +517,19 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
                     .fold(R::<S>::ZERO, |m, (u, s)| m.max((*s - *u).abs()));
             info.step = full;
             if settings.mode == NmpcMode::RealTimeIteration || !settings.line_search {
+                if !qp_ok {
+                    v.u_cand.copy_from_slice(v.u);
+                }
                 v.u.copy_from_slice(qp.solution_flat());
                 rollout_into(z0, v.u, dt, v.z);
                 j_cur = cost_of(qp, h, v.z, v.u, refs, u_ref, u_prev);
+                if !qp_ok && !(j_cur <= j_before) {
+                    // A capped QP's iterate that costs more than the start: the start (in
+                    // the input set) is the better answer of this budget.
+                    v.u.copy_from_slice(v.u_cand);
+                    rollout_into(z0, v.u, dt, v.z);
+                    j_cur = j_before;
+                }
                 if settings.mode == NmpcMode::RealTimeIteration {
                     info.status = if qp_ok {
                         SolveStatus::Solved

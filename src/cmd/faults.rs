@@ -11,6 +11,7 @@
 
 use super::output::say;
 use super::CliError;
+use agv_controllers::control::hierarchy::HIGH_TICK_S;
 use agv_controllers::sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport};
 use agv_controllers::sim::hierarchy::HierarchySettings;
 use agv_controllers::sim::load::Load;
@@ -25,7 +26,8 @@ use std::path::PathBuf;
 A fault is KIND@T[,KEY=VALUE...] (T: seconds on the reference's clock; `for`: its duration).\n\
 Kinds and keys: dropout, nan_pose, stale_pose (for); jump (for, m, rad); noise_burst (for, std);\n\
 payload_step (kg); force_step, impulse (for, n, nm); torque_saturation (for, fraction);\n\
-weak_motor, wheel_slip (for, wheel=right|left, fraction); stuck_motor (for, wheel); tick_jitter (for, ms)."
+weak_motor, wheel_slip (for, wheel=right|left, fraction); stuck_motor (for, wheel); tick_jitter (for, ms);\n\
+mpc_iteration_cap (for, iterations); mpc_failure (ticks); obstacle (m ahead, size, across)."
 )]
 pub struct Args {
     /// Scenario: `paper` or a TOML scenario file (its load is replaced by the campaign's).
@@ -40,9 +42,22 @@ pub struct Args {
     /// Faults to run instead of the campaign's (repeatable; each run alone).
     #[arg(long = "fault")]
     pub faults: Vec<String>,
+    /// The safety supervisor (and its collision monitor): `on`, or `off` to see what the
+    /// faults do without it.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub supervisor: Switch,
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// On or off.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Switch {
+    /// On.
+    On,
+    /// Off.
+    Off,
 }
 
 /// Start of the campaign's faults (s): the vehicle is cruising on the first leg.
@@ -68,6 +83,27 @@ fn campaign() -> Vec<(&'static str, Fault)> {
                     "dropout_long",
                     Fault {
                         duration_s: 2.0,
+                        ..f(kind)
+                    },
+                ));
+            }
+            FaultKind::MpcFailure => {
+                out.push(("mpc_failure", f(kind)));
+                out.push((
+                    "mpc_failure_long",
+                    Fault {
+                        size: 10.0,
+                        duration_s: 10.0 * HIGH_TICK_S,
+                        ..f(kind)
+                    },
+                ));
+            }
+            FaultKind::Obstacle => {
+                out.push(("obstacle", f(kind)));
+                out.push((
+                    "obstacle_blocking",
+                    Fault {
+                        size3: 100.0,
                         ..f(kind)
                     },
                 ));
@@ -98,11 +134,7 @@ struct Row {
 }
 
 fn fault_text(f: &Fault) -> String {
-    let mut s = format!("{}@{}", f.kind.as_str(), f.at_s);
-    if f.duration_s.is_finite() {
-        s += &format!(",for={}", f.duration_s);
-    }
-    s
+    f.text()
 }
 
 /// Runs `agv faults`.
@@ -150,7 +182,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let plan = scenario
         .plan()
         .map_err(|e| CliError::Input(format!("--scenario {}: planning: {e}", a.scenario)))?;
-    let base = scenario.hierarchy;
+    let mut base = scenario.hierarchy;
+    base.controller.supervisor.enabled = a.supervisor == Switch::On;
     let loads = [
         ("0kg", Load::Payload { mass_kg: 0.0 }),
         ("60kg", Load::Payload { mass_kg: 60.0 }),
@@ -195,9 +228,10 @@ pub fn run(a: Args) -> Result<(), CliError> {
 }
 
 /// The score of a fault run as JSON: `outcome`, `stop_reason`, `collisions`, `nan_count`,
-/// `limit_violations`, `e_max`, `min_clearance_m`, `max_v`, `max_decel`.
+/// `limit_violations`, `e_max`, `min_clearance_m`, `max_v`, `max_decel`, `replans`,
+/// `replan_ms`, and `stop_clearance_m` after a stop for an obstacle.
 pub fn report_json(p: &FaultRunReport) -> serde_json::Value {
-    json!({
+    let mut v = json!({
         "outcome": p.outcome.as_str(),
         "stop_reason": p.stop_reason.as_str(),
         "collisions": p.collisions,
@@ -207,15 +241,21 @@ pub fn report_json(p: &FaultRunReport) -> serde_json::Value {
         "min_clearance_m": p.min_clearance_m,
         "max_v": p.max_v,
         "max_decel": p.max_decel,
-    })
+        "replans": p.replans,
+        "replan_ms": p.replan_ms,
+    });
+    if let (Some(c), Some(o)) = (p.stop_clearance_m, v.as_object_mut()) {
+        o.insert("stop_clearance_m".into(), json!(c));
+    }
+    v
 }
 
 fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
-    let header = "kind,fault,load,seed,outcome,stop_reason,collisions,nan_count,limit_violations,e_max,min_clearance_m,max_v,max_decel";
+    let header = "kind,fault,load,seed,outcome,stop_reason,collisions,nan_count,limit_violations,e_max,min_clearance_m,max_v,max_decel,replans,replan_ms,stop_clearance_m";
     let line = |r: &Row| {
         let p = &r.report;
         format!(
-            "{},\"{}\",{},{},{},{},{},{},{},{:.6},{:.4},{:.4},{:.4}",
+            "{},\"{}\",{},{},{},{},{},{},{},{:.6},{:.4},{:.4},{:.4},{},{:.1},{}",
             r.label,
             fault_text(&r.fault),
             r.load,
@@ -228,7 +268,11 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
             p.e_max,
             p.min_clearance_m,
             p.max_v,
-            p.max_decel
+            p.max_decel,
+            p.replans,
+            p.replan_ms,
+            p.stop_clearance_m
+                .map_or(String::new(), |c| format!("{c:.4}"))
         )
     };
     super::write_file(&a.out, "faults.csv", |csv| {

@@ -19,8 +19,11 @@
 //! not finite is not used: the MPC applies the stage of its last good plan that covers the time
 //! (or a stop), as for an unusable solve, and the command says [`CommandStatus::PoseRejected`].
 
+use super::obstacles::{CollisionMonitor, CollisionMonitorSettings, ObstacleBox, ObstacleError};
 use super::pose_filter::{PoseFilter, VelocityResponse};
-use super::supervisor::{Supervisor, SupervisorSettings, TickFacts};
+use super::supervisor::{
+    StopReason, Supervisor, SupervisorSettings, SupervisorState, TickFacts, RAMP_MARGIN,
+};
 use super::tracker::Tracker;
 use super::tracking::{TrackingError, TrackingMpc, TrackingSettings};
 use crate::planning::velocity::{Trajectory, TrajectorySample, VelocitySettings};
@@ -171,6 +174,9 @@ pub struct HierarchyControllerSettings {
     /// The safety supervisor between the MPC and the RESO. Default
     /// [`SupervisorSettings::default`] (on).
     pub supervisor: SupervisorSettings,
+    /// The supervisor's collision monitor (sensed obstacles,
+    /// [`HierarchyController::sense_obstacle`]). Default [`CollisionMonitorSettings::default`].
+    pub collision: CollisionMonitorSettings,
     /// The velocity planner that re-times the rest of the reference when a stop ends.
     /// Default [`VelocitySettings::default`].
     pub replan_velocity: VelocitySettings,
@@ -231,6 +237,7 @@ impl Default for HierarchyControllerSettings {
             actuation: Actuation::Torque,
             max_pose_age_s: 2.0 * HIGH_TICK_S,
             supervisor: SupervisorSettings::default(),
+            collision: CollisionMonitorSettings::default(),
             replan_velocity: VelocitySettings::default(),
             adaptive_b0: true,
             speed_limiter: true,
@@ -327,6 +334,7 @@ impl HierarchyControllerSettings {
         self.effective_tracking().validate()?;
         self.effective_reso().validate()?;
         self.supervisor.validate()?;
+        self.collision.validate()?;
         agv_runtime::setting::require(
             (0.5..=1.0).contains(&self.cruise_fraction),
             "cruise_fraction",
@@ -363,6 +371,9 @@ pub struct HierarchyController {
     mpc: TrackingMpc,
     reso: ResoController,
     supervisor: Supervisor,
+    monitor: CollisionMonitor,
+    /// Stopped for an obstacle, and no new reference since: the path stays blocked.
+    blocked: bool,
     /// The reference's clock is the step's time minus this (s): zero until a stop's end
     /// re-times the reference from the current pose.
     time_offset_s: f64,
@@ -387,6 +398,8 @@ impl HierarchyController {
             mpc: TrackingMpc::new(&none, settings.effective_tracking())?,
             reso: ResoController::new(settings.effective_reso())?,
             supervisor: Supervisor::new(settings.supervisor)?,
+            monitor: CollisionMonitor::new(settings.collision)?,
+            blocked: false,
             time_offset_s: 0.0,
             has_reference: false,
         })
@@ -406,6 +419,52 @@ impl HierarchyController {
     /// The safety supervisor (its state, the reason of its last stop, its last transition).
     pub fn supervisor(&self) -> &Supervisor {
         &self.supervisor
+    }
+
+    /// Tracks `reference` from now on, its first sample due at `now_s` (the controller's
+    /// clock): the route planned again, as after a stop for an obstacle. The supervisor
+    /// resumes once no collision is predicted on it (its `clear_ticks`).
+    ///
+    /// # Allocation
+    /// A copy of `reference`.
+    pub fn set_reference_from(&mut self, reference: &Trajectory, now_s: f64) {
+        self.mpc.set_trajectory(reference);
+        self.time_offset_s = now_s - reference.first().t;
+        self.has_reference = true;
+        self.blocked = false;
+    }
+
+    /// An obstacle reported by the vehicle's sensors, for the collision monitor.
+    ///
+    /// # Errors
+    /// [`ObstacleError`] for a box that is not valid or a full monitor.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn sense_obstacle(&mut self, b: ObstacleBox) -> Result<(), ObstacleError> {
+        self.monitor.add(b)
+    }
+
+    /// The collision monitor (the obstacles sensed).
+    pub fn collision_monitor(&self) -> &CollisionMonitor {
+        &self.monitor
+    }
+
+    /// Stopped for an obstacle with no new reference since: a route around it is wanted
+    /// ([`HierarchyController::set_reference_from`]), planned outside the 20 Hz tick.
+    pub fn needs_route(&self) -> bool {
+        self.blocked && self.supervisor.state() == SupervisorState::Stopped
+    }
+
+    /// Caps the tracking MPC's QP iterations per solve ([`TrackingMpc::set_iteration_cap`]).
+    pub fn set_mpc_iteration_cap(&mut self, cap: Option<usize>) {
+        self.mpc.set_iteration_cap(cap);
+    }
+
+    /// The next high-level step's solve is discarded as failed (fault injection:
+    /// [`TrackingMpc::discard_next_solve`]).
+    pub fn discard_next_solve(&mut self) {
+        self.mpc.discard_next_solve();
     }
 
     /// The reference's clock minus the controller's (s): zero, or where the last stop's end
@@ -506,6 +565,8 @@ impl HierarchyController {
         } else {
             0.0
         };
+        let collision_predicted = self.blocked
+            || (pose_ok && !self.monitor.obstacles().is_empty() && self.predicts_collision(m, &c));
         let u = self.supervisor.step(&TickFacts {
             t: m.time_s,
             dt: HIGH_TICK_S,
@@ -513,7 +574,16 @@ impl HierarchyController {
             mpc_ok: status != CommandStatus::Fallback,
             tracking_error_m,
             command: [c.v, c.w],
+            collision_predicted,
         });
+        if self
+            .supervisor
+            .transitions()
+            .iter()
+            .any(|e| e.to == SupervisorState::Stopping && e.reason == StopReason::Obstacle)
+        {
+            self.blocked = true;
+        }
         if self.supervisor.take_resume() {
             self.retime(m.time_s, m.pose());
         }
@@ -525,6 +595,19 @@ impl HierarchyController {
             omega_radps: u[1],
             status,
             projected: c.projected,
+        }
+    }
+
+    /// The collision monitor's check: along the MPC's prediction when its solve was applied,
+    /// else along the command held; then braking at the stop's deceleration.
+    fn predicts_collision(&self, m: &PoseMeasurement, c: &super::tracker::TrackCommand) -> bool {
+        let decel = RAMP_MARGIN * self.settings.supervisor.decel_mps2;
+        let z = self.mpc.predicted_states();
+        let plan = self.mpc.plan();
+        if !c.fallback && z.iter().all(|x| x.is_finite()) && plan.len() >= 2 {
+            self.monitor.predicts(z, plan[plan.len() - 2], decel)
+        } else {
+            self.monitor.predicts_held(m.pose(), [c.v, c.w], decel)
         }
     }
 

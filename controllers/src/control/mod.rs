@@ -11,8 +11,11 @@
 //! * [`hierarchy`]: the [`hierarchy::HierarchyController`], MPC at 20 Hz over RESO at 100 Hz
 //!   (`eq18`-`eq22`), measurements in, commands out, with the [`supervisor`] between them.
 //! * [`supervisor`]: the safety supervisor (tracking, degraded, stopping, stopped).
+//! * [`obstacles`]: the supervisor's collision monitor (sensed obstacles, the footprint
+//!   along the MPC's prediction and the braking after it).
 
 pub mod hierarchy;
+pub mod obstacles;
 pub mod pid;
 pub mod pid_tracker;
 pub mod pose_filter;

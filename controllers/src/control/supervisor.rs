@@ -9,7 +9,8 @@
 //!   stopped   --(the cause clear for `clear_ticks` ticks)-->      tracking  (reference re-timed)
 //! ```
 //!
-//! Triggers: no usable pose for `pose_timeout_s`; a tracking error above
+//! Triggers: no usable pose for `pose_timeout_s`; a collision predicted with a sensed obstacle
+//! (`control::obstacles`, computed by the controller); a tracking error above
 //! `max_tracking_error_m`; the MPC failing `max_mpc_failures` ticks in a row; a wheel input at
 //! its limit for longer than `max_saturation_s`. While stopping, the command ramps to zero at
 //! no more than `decel_mps2` and `decel_radps2`. A fault that returns each time tracking
@@ -70,6 +71,9 @@ pub enum StopReason {
     WheelSaturation = 5,
     /// The cause cleared: back to tracking.
     Cleared = 6,
+    /// The collision monitor predicted a collision with a sensed obstacle along the MPC's
+    /// prediction and the braking after it (`control::obstacles`).
+    Obstacle = 7,
 }
 
 impl StopReason {
@@ -83,6 +87,7 @@ impl StopReason {
             Self::MpcFailures => "mpc_failures",
             Self::WheelSaturation => "wheel_saturation",
             Self::Cleared => "cleared",
+            Self::Obstacle => "obstacle",
         }
     }
 }
@@ -198,6 +203,9 @@ pub struct TickFacts {
     pub tracking_error_m: f64,
     /// The tracker's command `(v, omega)` (finite, inside the limits).
     pub command: [f64; 2],
+    /// The collision monitor predicts a collision, or the path is still blocked after a stop
+    /// for one (no new reference yet).
+    pub collision_predicted: bool,
 }
 
 /// The supervisor; see the [module docs](self).
@@ -311,11 +319,13 @@ impl Supervisor {
         }
     }
 
-    /// The trigger that holds now, if any (the first of pose, error, MPC, saturation).
+    /// The trigger that holds now, if any (the first of pose, obstacle, error, MPC, saturation).
     fn trigger(&self, f: &TickFacts) -> Option<StopReason> {
         let s = &self.settings;
         if f.t - self.last_pose_t >= s.pose_timeout_s - 1e-9 {
             Some(StopReason::PoseLost)
+        } else if f.collision_predicted {
+            Some(StopReason::Obstacle)
         } else if f.pose_ok && !(f.tracking_error_m <= s.max_tracking_error_m) {
             Some(StopReason::TrackingError)
         } else if self.failures >= s.max_mpc_failures {
@@ -432,6 +442,7 @@ mod tests {
             mpc_ok,
             tracking_error_m: err,
             command: [v, 0.2],
+            collision_predicted: false,
         }
     }
 

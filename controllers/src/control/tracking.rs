@@ -34,15 +34,18 @@
 //! The last good plan, shifted to the current time: [`NmpcStart::Shifted`] when exactly one
 //! stage elapsed since a good solve, otherwise [`NmpcStart::Given`] with the plan shifted by the
 //! number of stages elapsed (the last stage repeated). A solve whose status is not
-//! [`SolveStatus::Solved`](agv_runtime::solver::SolveStatus) (with the default real-time
-//! iteration: its QP did not converge within FISTA's iteration cap; or a non-finite value) is
-//! not applied: the stage of the last good plan that covers `t` (plus the lead) is applied
+//! [`SolveStatus::Solved`] (a non-finite value, a numerical error, an infeasible QP; with the
+//! SQP also the iteration cap) is not applied: the stage of the last good plan that covers `t` (plus the lead) is applied
 //! instead and the command is flagged ([`TrackCommand::fallback`], counted in
 //! [`TrackingStats::fallbacks`]). Past the end of that plan's horizon, or without any good plan,
 //! the fallback is a stop. Budgets are iteration caps only (no time caps), so the same inputs
 //! give the same commands. With [`NmpcMode::Sqp`] a solve is usable only when the SQP
 //! converged (`step_tol`): a capped SQP that stops at `max_sqp_iter` counts as a fallback, so
 //! choose `step_tol` accordingly (the NMPC's status does not tell an SQP cap from a QP cap).
+//! With the real-time iteration, a QP stopped at its iteration cap
+//! ([`TrackingMpc::set_iteration_cap`]) is applied as its iterate projected onto the input set,
+//! feasible and suboptimal ([`TrackingSettings::apply_capped`], counted in
+//! [`TrackingStats::capped`]).
 //!
 //! `du_0` of `equ:MPC_new` is taken against the input the last good plan scheduled for the
 //! stage before stage 0 (with no lead, the command applied last).
@@ -66,7 +69,7 @@ use crate::solvers::{paper_input_set, realtime_dual_settings, UnicycleDual20};
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcMode, NmpcSettings, NmpcStart};
 use agv_runtime::setting::{non_negative, positive, BadSetting};
-use agv_runtime::solver::{LtvQp, SetupError};
+use agv_runtime::solver::{LtvQp, SetupError, SolveStatus};
 
 /// Horizon of the tracking MPC (the paper's `H`).
 pub const HORIZON: usize = 20;
@@ -103,6 +106,10 @@ pub struct TrackingSettings {
     /// Optional pose filter on the measured pose (`None`: the MPC starts from the measurement,
     /// as in the paper). Default `None`.
     pub pose_filter: Option<PoseFilter>,
+    /// With the real-time iteration, a QP stopped at its iteration cap gives its iterate
+    /// projected onto the input set (feasible, suboptimal), as real-time MPC applies a
+    /// budget-limited iterate; `false`: such a tick is a fallback. Default `true`.
+    pub apply_capped: bool,
 }
 
 impl Default for TrackingSettings {
@@ -118,6 +125,7 @@ impl Default for TrackingSettings {
             limits: KinematicLimits::default(),
             lead_s: 0.0,
             pose_filter: None,
+            apply_capped: true,
         }
     }
 }
@@ -165,6 +173,9 @@ pub struct TrackingStats {
     pub qp_iterations: usize,
     /// Most QP iterations in one tick.
     pub max_qp_iterations: usize,
+    /// Ticks whose real-time iteration stopped at the QP's iteration cap and whose iterate,
+    /// projected onto the input set, was applied ([`TrackingSettings::apply_capped`]).
+    pub capped: usize,
 }
 
 /// The MPC tracking controller of `equ:MPC_new`; see the [module documentation](self).
@@ -192,6 +203,8 @@ pub struct TrackingMpc {
     last_info: Option<NmpcInfo>,
     stats: TrackingStats,
     observer: PoseObserver,
+    /// The next solve is discarded as failed ([`TrackingMpc::discard_next_solve`]).
+    discard_next: bool,
 }
 
 impl TrackingMpc {
@@ -232,6 +245,7 @@ impl TrackingMpc {
             last_info: None,
             stats: TrackingStats::default(),
             observer: PoseObserver::new(settings.pose_filter),
+            discard_next: false,
         })
     }
 
@@ -273,6 +287,36 @@ impl TrackingMpc {
         self.nmpc.qp()
     }
 
+    /// Caps the QP solver's iterations per solve at `cap` (`None`: the cap of
+    /// [`realtime_dual_settings`]), from the next tick on: a budget cut, as an executive under
+    /// load may impose. A solve stopped at the cap is not applied (the module docs' fallback).
+    ///
+    /// # Allocation
+    /// None.
+    pub fn set_iteration_cap(&mut self, cap: Option<usize>) {
+        let max_iter = cap.map_or(realtime_dual_settings().max_iter, |c| c.max(1));
+        let qp = self.nmpc.qp_mut().inner_mut();
+        if qp.settings().max_iter != max_iter {
+            let settings = agv_runtime::solver::DualSettings {
+                max_iter,
+                ..*qp.settings()
+            };
+            // At least one iteration: in range.
+            let _ = qp.set_settings(settings);
+        }
+    }
+
+    /// The QP solver's iteration cap per solve.
+    pub fn iteration_cap(&self) -> usize {
+        self.nmpc.qp().inner().settings().max_iter
+    }
+
+    /// The next tick's solve is discarded as failed, as if the solver had returned an error
+    /// (fault injection; [`TrackCommand::fallback`] follows).
+    pub fn discard_next_solve(&mut self) {
+        self.discard_next = true;
+    }
+
     /// Replaces the reference and forgets all state, as [`Tracker::reset`].
     ///
     /// # Allocation
@@ -292,6 +336,7 @@ impl TrackingMpc {
         self.stats.ticks += 1;
         self.last_info = None;
         self.last_good = false;
+        self.discard_next = false;
         let u = self.fallback_command(t, self.plan_k);
         self.finish(u, true)
     }
@@ -472,11 +517,19 @@ impl Tracker for TrackingMpc {
         self.stats.qp_iterations += info.qp_iterations;
         self.stats.max_qp_iterations = self.stats.max_qp_iterations.max(info.qp_iterations);
         let u = self.nmpc.inputs();
-        let usable = info.status.is_usable()
+        let capped = self.settings.apply_capped
+            && self.settings.nmpc.mode == NmpcMode::RealTimeIteration
+            && info.status == SolveStatus::MaxIterations;
+        let usable = !core::mem::take(&mut self.discard_next)
+            && (info.status.is_usable() || capped)
             && info.objective.is_finite()
             && u.iter().all(|x| x.is_finite());
         if usable {
             self.plan.copy_from_slice(u);
+            if capped {
+                self.nmpc.qp().project_inputs(&mut self.plan);
+                self.stats.capped += 1;
+            }
             self.plan_dt = self.dt;
             self.plan_t = t;
             self.plan_k = k;

@@ -497,6 +497,38 @@ impl OccupancyGrid {
         }
     }
 
+    /// Sets every cell whose centre lies in the world-frame box `[x0, x1] x [y0, y1]` (m), for
+    /// any yaw of the origin: an obstacle seen by the vehicle, marked on its map.
+    pub fn fill_world_box(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, value: i8) {
+        let (xa, xb, ya, yb) = (x0.min(x1), x0.max(x1), y0.min(y1), y0.max(y1));
+        if !(xa.is_finite() && xb.is_finite() && ya.is_finite() && yb.is_finite()) {
+            return;
+        }
+        let corners =
+            [[xa, ya], [xa, yb], [xb, ya], [xb, yb]].map(|[x, y]| self.world_to_grid(x, y));
+        let span = |i: usize, n: usize| {
+            let lo = corners.iter().map(|c| c[i]).fold(f64::INFINITY, f64::min);
+            let hi = corners
+                .iter()
+                .map(|c| c[i])
+                .fold(f64::NEG_INFINITY, f64::max);
+            (
+                lo.floor().clamp(0.0, n as f64) as usize,
+                (hi.ceil() + 1.0).clamp(0.0, n as f64) as usize,
+            )
+        };
+        let (c0, c1) = span(0, self.width);
+        let (r0, r1) = span(1, self.height);
+        for row in r0..r1 {
+            for col in c0..c1 {
+                let [x, y] = self.cell_center(Cell::new(col, row));
+                if (xa..=xb).contains(&x) && (ya..=yb).contains(&y) {
+                    self.data[row * self.width + col] = value;
+                }
+            }
+        }
+    }
+
     /// True for values a planner may drive through: exactly [`OccupancyGrid::FREE`].
     pub const fn is_traversable_value(value: i8) -> bool {
         value == Self::FREE

@@ -150,6 +150,10 @@ pub struct PlannedRoute {
     pub reference_poses: Vec<[f64; 3]>,
     /// Planning wall time (A*, smoothing, velocity planning) (ms).
     pub planning_time_ms: f64,
+    /// The map planned on (for a route planned again: [`plan_around`]).
+    pub map: OccupancyGrid,
+    /// The settings planned with.
+    pub settings: RouteSettings,
 }
 
 impl PlannedRoute {
@@ -294,7 +298,43 @@ pub fn plan_route(
         mpc_reference,
         reference_poses: all_poses,
         planning_time_ms: t0.elapsed().as_secs_f64() * 1e3,
+        map: map.clone(),
+        settings: *settings,
     })
+}
+
+/// Plans `route` again from `from` through `goals` (the goals not reached yet) around
+/// obstacles that were not on its map, as Nav2's planner server replans: each box `[x0, y0,
+/// x1, y1]` (m) grown by `grow_m` is marked occupied on a copy of the map, then [`plan_route`]
+/// with the route's settings.
+///
+/// # Errors
+/// As [`plan_route`]: no way round is [`RouteError::Plan`] (the goal unreachable, or the
+/// start within the inflation of an obstacle).
+///
+/// # Allocation
+/// A copy of the map, the grids and the route: planning, outside a control tick.
+pub fn plan_around(
+    route: &PlannedRoute,
+    obstacles: &[[f64; 4]],
+    grow_m: f64,
+    from: Pose,
+    goals: &[Pose],
+) -> Result<PlannedRoute, RouteError> {
+    let mut map = route.map.clone();
+    for b in obstacles {
+        map.fill_world_box(
+            b[0] - grow_m,
+            b[1] - grow_m,
+            b[2] + grow_m,
+            b[3] + grow_m,
+            OccupancyGrid::OCCUPIED,
+        );
+    }
+    let mut poses = Vec::with_capacity(goals.len() + 1);
+    poses.push(from);
+    poses.extend_from_slice(goals);
+    plan_route(&map, &poses, &route.settings)
 }
 
 #[cfg(test)]

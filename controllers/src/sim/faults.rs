@@ -21,14 +21,20 @@
 //! | `wheel_slip` | `for` (1), `wheel` (right), `fraction` (0.3) | one wheel transmits a fraction (traction) |
 //! | `stuck_motor` | `for` (inf), `wheel` (right) | one wheel's input zero |
 //! | `tick_jitter` | `for` (inf), `ms` (40) | the high-level step up to `ms` late (seeded) |
+//! | `mpc_iteration_cap` | `for` (inf), `iterations` (1) | the MPC's QP capped at `iterations` per solve |
+//! | `mpc_failure` | `ticks` (2) | the MPC's solve discarded as failed for `ticks` high-level ticks |
+//! | `obstacle` | `m` (2), `size` (0.4), `across` (`size`) | a box on the planned path `m` ahead of the vehicle (its centre, along the reference), `size` deep and `across` wide; sensed within [`SENSING_RANGE_M`] |
 
 use super::hierarchy::{Hierarchy, HierarchySettings};
 use super::noise::LocalisationNoise;
 use super::SimError;
 use crate::control::hierarchy::{PoseMeasurement, HIGH_TICK_S, LOW_TICKS, LOW_TICK_S};
+use crate::control::obstacles::ObstacleBox;
 use crate::control::supervisor::{StopReason, SupervisorState, Transition};
 use crate::control::tracker::Tracker;
-use crate::planning::route::PlannedRoute;
+use crate::geometry::Pose;
+use crate::planning::route::{plan_around, PlannedRoute};
+use crate::planning::velocity::Trajectory;
 use agv_runtime::plant::Disturbance;
 use agv_runtime::vehicle::{Payload, WheelInput};
 use rand::{Rng, SeedableRng};
@@ -71,11 +77,22 @@ pub enum FaultKind {
     StuckMotor,
     /// The high-level step late by up to a bound.
     TickJitter,
+    /// The MPC's QP iterations capped.
+    MpcIterationCap,
+    /// The MPC's solve discarded as failed for some ticks.
+    MpcFailure,
+    /// A box appears on the planned path ahead.
+    Obstacle,
 }
+
+/// Distance within which the vehicle senses an `obstacle` (m, from its centre to the box).
+pub const SENSING_RANGE_M: f64 = 2.0;
+/// Least distance ahead an `obstacle` appears at (m, along the reference).
+pub const MIN_OBSTACLE_AHEAD_M: f64 = 1.0;
 
 impl FaultKind {
     /// Every kind, in the campaign's order.
-    pub const ALL: [FaultKind; 13] = [
+    pub const ALL: [FaultKind; 16] = [
         FaultKind::Dropout,
         FaultKind::Jump,
         FaultKind::NoiseBurst,
@@ -89,6 +106,9 @@ impl FaultKind {
         FaultKind::WheelSlip,
         FaultKind::StuckMotor,
         FaultKind::TickJitter,
+        FaultKind::MpcIterationCap,
+        FaultKind::MpcFailure,
+        FaultKind::Obstacle,
     ];
 
     /// The name in `KIND@T`.
@@ -107,6 +127,9 @@ impl FaultKind {
             FaultKind::WheelSlip => "wheel_slip",
             FaultKind::StuckMotor => "stuck_motor",
             FaultKind::TickJitter => "tick_jitter",
+            FaultKind::MpcIterationCap => "mpc_iteration_cap",
+            FaultKind::MpcFailure => "mpc_failure",
+            FaultKind::Obstacle => "obstacle",
         }
     }
 
@@ -125,6 +148,9 @@ impl FaultKind {
             FaultKind::WeakMotor | FaultKind::WheelSlip => &["wheel", "fraction"],
             FaultKind::StuckMotor => &["wheel"],
             FaultKind::TickJitter => &["ms"],
+            FaultKind::MpcIterationCap => &["iterations"],
+            FaultKind::MpcFailure => &["ticks"],
+            FaultKind::Obstacle => &["m", "size", "across"],
             _ => &[],
         }
     }
@@ -139,10 +165,14 @@ pub struct Fault {
     pub at_s: f64,
     /// Duration (s; infinite: to the end).
     pub duration_s: f64,
-    /// The size: metres (`jump`, `noise_burst`), kg, N, a fraction or ms by the kind.
+    /// The size: metres (`jump`, `noise_burst`, `obstacle`'s distance ahead), kg, N, a
+    /// fraction, ms, iterations or ticks by the kind.
     pub size: f64,
-    /// A second size: radians (`jump`), N m (`force_step`, `impulse`).
+    /// A second size: radians (`jump`), N m (`force_step`, `impulse`), metres (`obstacle`'s
+    /// depth along the path).
     pub size2: f64,
+    /// A third size: metres (`obstacle`'s width across the path).
+    pub size3: f64,
     /// The wheel (0 right, 1 left) of `weak_motor`, `wheel_slip`, `stuck_motor`.
     pub wheel: usize,
 }
@@ -175,6 +205,9 @@ impl Fault {
             FaultKind::WheelSlip => (1.0, 0.3, 0.0),
             FaultKind::StuckMotor => (f64::INFINITY, 0.0, 0.0),
             FaultKind::TickJitter => (f64::INFINITY, 40.0, 0.0),
+            FaultKind::MpcIterationCap => (f64::INFINITY, 1.0, 0.0),
+            FaultKind::MpcFailure => (2.0 * HIGH_TICK_S, 2.0, 0.0),
+            FaultKind::Obstacle => (f64::INFINITY, 2.0, 0.4),
         };
         Self {
             kind,
@@ -182,6 +215,7 @@ impl Fault {
             duration_s,
             size,
             size2,
+            size3: size2,
             wheel: 0,
         }
     }
@@ -212,6 +246,7 @@ impl Fault {
                 .ok_or_else(|| bad(format!("{key} = {v:?} is not a finite number")))
         };
         let mut f = Fault::new(kind, number("T", at)?);
+        let mut across = false;
         for kv in parts {
             let (k, v) = kv
                 .split_once('=')
@@ -227,6 +262,20 @@ impl Fault {
                     }
                 }
                 "rad" | "nm" if kind.keys().contains(&k) => f.size2 = number(k, v)?,
+                "size" if kind == FaultKind::Obstacle => {
+                    f.size2 = number(k, v)?;
+                    if !across {
+                        f.size3 = f.size2;
+                    }
+                }
+                "across" if kind == FaultKind::Obstacle => {
+                    f.size3 = number(k, v)?;
+                    across = true;
+                }
+                "ticks" if kind == FaultKind::MpcFailure => {
+                    f.size = number(k, v)?;
+                    f.duration_s = f.size * HIGH_TICK_S;
+                }
                 _ if kind.keys().contains(&k) => f.size = number(k, v)?,
                 _ => {
                     let mut keys = vec!["for"];
@@ -284,8 +333,55 @@ impl Fault {
                 range("fraction", 0.0, 1.0, self.size)
             }
             FaultKind::TickJitter => range("ms", 0.0, 40.0, self.size),
+            FaultKind::MpcIterationCap => {
+                range("iterations", 1.0, 1000.0, self.size)?;
+                if self.size.fract() == 0.0 {
+                    Ok(())
+                } else {
+                    Err(format!("iterations = {}: a whole number", self.size))
+                }
+            }
+            FaultKind::MpcFailure => {
+                range("ticks", 1.0, 72000.0, self.size)?;
+                if self.size.fract() != 0.0 {
+                    return Err(format!("ticks = {}: a whole number", self.size));
+                }
+                if (self.duration_s - self.size * HIGH_TICK_S).abs() > 1e-9 {
+                    return Err(format!(
+                        "for = {}: mpc_failure lasts `ticks` high-level ticks ({} s)",
+                        self.duration_s,
+                        self.size * HIGH_TICK_S
+                    ));
+                }
+                Ok(())
+            }
+            FaultKind::Obstacle => {
+                range("m", MIN_OBSTACLE_AHEAD_M, 50.0, self.size)?;
+                range("size", 0.05, 10.0, self.size2)?;
+                range("across", 0.05, 200.0, self.size3)
+            }
             _ => Ok(()),
         }
+    }
+
+    /// The fault as `KIND@T[,for=D][,KEY=VALUE...]` with every key of its kind, which
+    /// [`Fault::parse`] reads back to the same fault.
+    pub fn text(&self) -> String {
+        let mut s = format!("{}@{}", self.kind.as_str(), self.at_s);
+        if self.duration_s.is_finite() && self.kind != FaultKind::MpcFailure {
+            s += &format!(",for={}", self.duration_s);
+        }
+        for key in self.kind.keys() {
+            let value = match *key {
+                "wheel" => (if self.wheel == 0 { "right" } else { "left" }).to_string(),
+                "rad" | "nm" => self.size2.to_string(),
+                "size" if self.kind == FaultKind::Obstacle => self.size2.to_string(),
+                "across" => self.size3.to_string(),
+                _ => self.size.to_string(),
+            };
+            s += &format!(",{key}={value}");
+        }
+        s
     }
 
     fn active(&self, t: f64) -> bool {
@@ -305,6 +401,9 @@ pub struct FaultInjector {
     stale: Option<PoseMeasurement>,
     burst: LocalisationNoise,
     jitter: ChaCha8Rng,
+    /// Per fault: the `obstacle` placed (once it has started) and whether it was sensed.
+    placed: Vec<Option<ObstacleBox>>,
+    sensed: Vec<bool>,
 }
 
 /// What the plant should carry and feel now, when it changes.
@@ -328,7 +427,87 @@ impl FaultInjector {
             stale: None,
             burst: LocalisationNoise::new(1.0, 0.3, settings.seed.wrapping_add(7)),
             jitter: ChaCha8Rng::seed_from_u64(settings.seed.wrapping_add(11)),
+            placed: vec![None; faults.len()],
+            sensed: vec![false; faults.len()],
         }
+    }
+
+    /// The MPC faults at `t`: the iteration cap in force (`None`: the controller's own) and
+    /// whether this tick's solve is to be discarded.
+    pub fn mpc(&self, t: f64) -> (Option<usize>, bool) {
+        let (mut cap, mut fail) = (None::<usize>, false);
+        for f in &self.faults {
+            if !f.active(t) {
+                continue;
+            }
+            match f.kind {
+                FaultKind::MpcIterationCap => {
+                    let c = f.size as usize;
+                    cap = Some(cap.map_or(c, |x| x.min(c)));
+                }
+                FaultKind::MpcFailure => fail = true,
+                _ => {}
+            }
+        }
+        (cap, fail)
+    }
+
+    /// Places the `obstacle` faults that start at `t` on `reference` (the controller's, its
+    /// clock `t - offset_s`): the box centred `m` ahead along it of the sample nearest
+    /// `position`, aligned with the path's direction there.
+    pub fn place_obstacles(
+        &mut self,
+        t: f64,
+        reference: &Trajectory,
+        offset_s: f64,
+        position: [f64; 2],
+    ) {
+        for (i, f) in self.faults.iter().enumerate() {
+            if f.kind != FaultKind::Obstacle || self.placed[i].is_some() || !f.active(t) {
+                continue;
+            }
+            let s = reference.samples();
+            let k = reference.index_at(t - offset_s).min(s.len() - 1);
+            // From the sample nearest the vehicle around the clock's (it may lag).
+            let near = (k.saturating_sub(200)..(k + 200).min(s.len()))
+                .min_by(|&a, &b| {
+                    let d = |j: usize| (s[j].x - position[0]).hypot(s[j].y - position[1]);
+                    d(a).total_cmp(&d(b))
+                })
+                .unwrap_or(k);
+            let (mut arc, mut j) = (0.0, near);
+            while j + 1 < s.len() && arc < f.size {
+                arc += (s[j + 1].x - s[j].x).hypot(s[j + 1].y - s[j].y);
+                j += 1;
+            }
+            let (c, th) = ([s[j].x, s[j].y], s[j].theta);
+            let (along, across) = (0.5 * f.size2, 0.5 * f.size3);
+            let b = if th.cos().abs() >= th.sin().abs() {
+                ObstacleBox::around(c[0], c[1], along, across)
+            } else {
+                ObstacleBox::around(c[0], c[1], across, along)
+            };
+            self.placed[i] = Some(b);
+        }
+    }
+
+    /// The obstacles placed so far (the true world).
+    pub fn obstacles(&self) -> impl Iterator<Item = ObstacleBox> + '_ {
+        self.placed.iter().flatten().copied()
+    }
+
+    /// The placed obstacles within [`SENSING_RANGE_M`] of `position` not sensed before, each
+    /// once.
+    pub fn newly_sensed(&mut self, position: [f64; 2]) -> Option<ObstacleBox> {
+        for i in 0..self.placed.len() {
+            if let Some(b) = self.placed[i] {
+                if !self.sensed[i] && b.distance(position[0], position[1]) <= SENSING_RANGE_M {
+                    self.sensed[i] = true;
+                    return Some(b);
+                }
+            }
+        }
+        None
     }
 
     /// No faults.
@@ -511,13 +690,33 @@ pub struct FaultRunReport {
     pub events: Vec<Transition>,
     /// Run length (s).
     pub duration_s: f64,
+    /// Routes planned again around sensed obstacles (tries, successful or not).
+    pub replans: usize,
+    /// Longest wall time of one of those plans (ms; 0 without one).
+    pub replan_ms: f64,
+    /// Smallest clearance of the footprint from the obstacles while stopping and stopped for
+    /// one, before a route round it (m; `None` without a stop for an obstacle).
+    pub stop_clearance_m: Option<f64>,
 }
+
+/// Margin by which a route planned around a sensed obstacle keeps off it beyond the collision
+/// monitor's footprint and margin (m): the new route must not stop the vehicle again.
+pub const REPLAN_MARGIN_M: f64 = 0.05;
 
 /// Longest extra time a fault run may take beyond the reference's end and settle time (s).
 pub const MAX_EXTRA_S: f64 = 60.0;
 
 /// Runs the hierarchy on `plan.mpc_reference` with `faults` until the (re-timed) reference's
-/// end plus the settle time, at most [`MAX_EXTRA_S`] more, and scores it.
+/// end plus the settle time, at most [`MAX_EXTRA_S`] more, and scores it. When the controller
+/// has stopped for a sensed obstacle ([`HierarchyController::needs_route`]), the route to the
+/// goals not yet reached is planned again around the obstacles sensed ([`plan_around`], the
+/// boxes grown by the collision monitor's footprint and margin plus [`REPLAN_MARGIN_M`] less
+/// the planner's inflation) between two ticks, once per set of obstacles, and handed to the
+/// controller ([`HierarchyController::set_reference_from`]); where there is no way round the
+/// vehicle stays stopped.
+///
+/// [`HierarchyController::needs_route`]: crate::control::hierarchy::HierarchyController::needs_route
+/// [`HierarchyController::set_reference_from`]: crate::control::hierarchy::HierarchyController::set_reference_from
 ///
 /// # Errors
 /// [`SimError`] for bad settings or faults.
@@ -528,13 +727,22 @@ pub fn run_with_faults(
 ) -> Result<FaultRunReport, SimError> {
     let tr = &super::hierarchy::hierarchy_reference(plan, settings)?;
     let mut h = Hierarchy::with_faults(tr, settings, faults)?;
-    let limits = settings.controller.tracking.limits;
-    let wheel_max = settings.controller.wheel_output_max();
+    let cs = &settings.controller;
+    let limits = cs.tracking.limits;
+    let wheel_max = cs.wheel_output_max();
+    let radius = cs.collision.footprint_radius_m;
+    // Boxes are marked on the map grown so that the planner's inflation keeps the route as far
+    // from them as the collision monitor asks.
+    let grow =
+        (radius + cs.collision.margin_m + REPLAN_MARGIN_M - plan.settings.inflation_m).max(0.0);
     let t0 = tr.first().t;
-    let cap = tr.last().t + settings.settle_s + MAX_EXTRA_S;
-    let goal = plan.poses.last().copied();
-    let (mut nan_count, mut violations) = (0, 0);
+    let mut cap = tr.last().t + settings.settle_s + MAX_EXTRA_S;
+    let mut next_goal = 1;
+    let (mut nan_count, mut violations, mut box_collisions) = (0, 0, 0);
     let (mut e_max, mut max_v, mut max_decel) = (0.0f64, 0.0f64, 0.0f64);
+    let mut box_clearance = f64::INFINITY;
+    let mut stop_clearance: Option<f64> = None;
+    let (mut replans, mut replan_ms, mut tried_with) = (0, 0.0f64, 0usize);
     let mut events = Vec::new();
     let mut path: Vec<[f64; 2]> = Vec::new();
     let mut speeds: Vec<f64> = Vec::new();
@@ -563,6 +771,11 @@ pub fn run_with_faults(
             violations += 1;
         }
         let stopping = sup.state() == SupervisorState::Stopping;
+        let for_obstacle = sup.reason() == StopReason::Obstacle
+            && matches!(
+                sup.state(),
+                SupervisorState::Stopping | SupervisorState::Stopped
+            );
         let offset = h.controller().time_offset_s();
         for j in 0..LOW_TICKS {
             let tj = t + j as f64 * LOW_TICK_S;
@@ -574,6 +787,21 @@ pub fn run_with_faults(
             }
             let p = out.poses[j];
             path.push([p[0], p[1]]);
+            let clear = h
+                .faults()
+                .obstacles()
+                .map(|b| b.distance(p[0], p[1]) - radius)
+                .fold(f64::INFINITY, f64::min);
+            box_clearance = box_clearance.min(clear);
+            box_collisions += usize::from(clear < 0.0);
+            if for_obstacle && (stopping || h.controller().needs_route()) {
+                stop_clearance = Some(stop_clearance.map_or(clear, |s: f64| s.min(clear)));
+            }
+            if let Some(g) = plan.poses.get(next_goal) {
+                if (g.x - p[0]).hypot(g.y - p[1]) <= 0.1 {
+                    next_goal += 1;
+                }
+            }
             let v = out.velocities[j][0].abs();
             max_v = max_v.max(v);
             speeds.push(v);
@@ -591,11 +819,45 @@ pub fn run_with_faults(
             }
         }
         k += 1;
+        // Stopped in front of an obstacle: the route planned again around what was sensed,
+        // between ticks (once per set of obstacles), due from the next tick.
+        let c = h.controller();
+        let sensed = c.collision_monitor().obstacles().len();
+        if c.needs_route() && sensed != tried_with && next_goal < plan.poses.len() {
+            tried_with = sensed;
+            replans += 1;
+            let boxes: Vec<[f64; 4]> = c
+                .collision_monitor()
+                .obstacles()
+                .iter()
+                .map(|b| [b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m])
+                .collect();
+            let m = out.measured_pose;
+            let clock = std::time::Instant::now();
+            let route = plan_around(
+                plan,
+                &boxes,
+                grow,
+                Pose::new(m[0], m[1], m[2]),
+                &plan.poses[next_goal..],
+            );
+            let new = route.ok().and_then(|r| {
+                r.mpc_reference_for(&cs.cruise_limits(), &cs.replan_velocity)
+                    .ok()
+            });
+            replan_ms = replan_ms.max(clock.elapsed().as_secs_f64() * 1e3);
+            if let Some(new) = new {
+                let now = t0 + k as f64 * HIGH_TICK_S;
+                h.controller_mut().set_reference_from(&new, now);
+                cap = cap.max(now + new.duration() + settings.settle_s + MAX_EXTRA_S);
+            }
+        }
     }
     let last = h.pose();
     path.push([last[0], last[1]]);
     let check = plan.footprint.check_polyline(&path);
     let sup = h.controller().supervisor();
+    let goal = plan.poses.last().copied();
     let reached =
         goal.is_some_and(|g| (g.x - last[0]).hypot(g.y - last[1]) <= settings.goal_tolerance_m);
     let outcome = match sup.state() {
@@ -606,14 +868,17 @@ pub fn run_with_faults(
     Ok(FaultRunReport {
         outcome,
         stop_reason: sup.reason(),
-        collisions: check.blocked_samples,
+        collisions: check.blocked_samples + box_collisions,
         nan_count,
         limit_violations: violations,
         e_max,
-        min_clearance_m: check.min_clearance_m,
+        min_clearance_m: check.min_clearance_m.min(box_clearance),
         max_v,
         max_decel,
         events,
         duration_s: k as f64 * HIGH_TICK_S,
+        replans,
+        replan_ms,
+        stop_clearance_m: stop_clearance,
     })
 }

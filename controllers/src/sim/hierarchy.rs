@@ -28,6 +28,7 @@ use crate::control::hierarchy::{
     HierarchyController, HierarchyControllerSettings, PoseMeasurement, VelocityCommand,
     VelocityMeasurement, WheelCommand, HIGH_TICK_S, LOW_TICKS, LOW_TICK_S,
 };
+use crate::control::tracker::Tracker as _;
 use crate::geometry::Pose;
 use crate::planning::route::PlannedRoute;
 use crate::planning::velocity::Trajectory;
@@ -185,6 +186,8 @@ pub struct Hierarchy {
     faults: FaultInjector,
     wheel_limit: f64,
     k_vw: f64,
+    /// The MPC iteration cap the faults set last.
+    mpc_cap: Option<usize>,
 }
 
 impl Hierarchy {
@@ -234,6 +237,7 @@ impl Hierarchy {
             faults: FaultInjector::new(faults, settings),
             wheel_limit: settings.controller.wheel_output_max(),
             k_vw: settings.controller.tracking.limits.k_vw,
+            mpc_cap: None,
         })
     }
 
@@ -253,6 +257,16 @@ impl Hierarchy {
         &self.controller
     }
 
+    /// The controller, to give it a new reference between ticks (a route planned again).
+    pub fn controller_mut(&mut self) -> &mut HierarchyController {
+        &mut self.controller
+    }
+
+    /// The faults injected (the obstacles placed).
+    pub fn faults(&self) -> &FaultInjector {
+        &self.faults
+    }
+
     /// One 20 Hz tick at time `t` (s, on the reference's clock; advance it by
     /// [`HIGH_TICK_S`] per call): the controller's high-level step on the noisy pose, then
     /// [`LOW_TICKS`] low-level steps on the noisy velocities, each followed by 10 plant RK4
@@ -270,6 +284,23 @@ impl Hierarchy {
         let mut m = PoseMeasurement::fresh(t, measured_pose);
         if !self.faults.is_empty() {
             m = self.faults.pose(t, m);
+            let (cap, fail) = self.faults.mpc(t);
+            if cap != self.mpc_cap {
+                self.controller.set_mpc_iteration_cap(cap);
+                self.mpc_cap = cap;
+            }
+            if fail {
+                self.controller.discard_next_solve();
+            }
+            let p = self.pose();
+            let c = &self.controller;
+            let offset = c.time_offset_s();
+            self.faults
+                .place_obstacles(t, c.mpc().trajectory(), offset, [p[0], p[1]]);
+            while let Some(b) = self.faults.newly_sensed([p[0], p[1]]) {
+                // At most MAX_OBSTACLES are held; one more is not seen.
+                let _ = self.controller.sense_obstacle(b);
+            }
         }
         // A late high-level step: the previous command holds for `delay` low-level steps.
         let delay = self.faults.delay_steps(t, LOW_TICK_S, LOW_TICKS - 1);

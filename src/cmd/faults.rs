@@ -6,15 +6,19 @@
 //! `seed`, `outcome` (`goal_reached`, `protective_stop` or `failed`), `stop_reason`,
 //! `collisions`, `nan_count`, `limit_violations`, `e_max`, `min_clearance_m`, `max_v`,
 //! `max_decel`; writes `DIR/faults.csv` (the same columns), `DIR/events.csv` (every
-//! transition of the supervisor: `kind,load,seed,t,from,to,reason`) and `DIR/report.md` (the
-//! table).
+//! transition of the supervisor: `kind,load,seed,t,from,to,reason`), `DIR/faults.{svg,png}`
+//! (e_max after recovery per fault and load, the outcome by marker) and `DIR/report.md` (the
+//! figure and the table).
 
 use super::output::say;
 use super::CliError;
+use crate::report::plot::{self, legend, render, FONT_FAMILY, PALETTE};
 use agv_controllers::control::hierarchy::HIGH_TICK_S;
-use agv_controllers::sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport};
+use agv_controllers::sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
 use agv_controllers::sim::hierarchy::HierarchySettings;
 use agv_controllers::sim::load::Load;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 use serde_json::json;
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -39,7 +43,8 @@ pub struct Args {
     /// Worker threads (default: one per core), 1 ..= 256.
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Faults to run instead of the campaign's (repeatable; each run alone).
+    /// Faults to run instead of the campaign's (repeatable; each run alone). Without it a
+    /// scenario file's `[[faults]]` are run, each alone, or else the campaign.
     #[arg(long = "fault")]
     pub faults: Vec<String>,
     /// The safety supervisor (and its collision monitor): `on`, or `off` to see what the
@@ -162,7 +167,15 @@ pub fn run(a: Args) -> Result<(), CliError> {
             a.faults.len()
         )));
     }
-    let faults: Vec<(String, Fault)> = if a.faults.is_empty() {
+    let scenario = super::scenario_arg(&a.scenario)?;
+    let faults: Vec<(String, Fault)> = if a.faults.is_empty() && !scenario.faults.is_empty() {
+        // A scenario's `[[faults]]`: each run alone, as `--fault`.
+        scenario
+            .faults
+            .iter()
+            .map(|f| (f.kind.as_str().to_string(), *f))
+            .collect()
+    } else if a.faults.is_empty() {
         campaign()
             .into_iter()
             .map(|(l, f)| (l.to_string(), f))
@@ -177,7 +190,6 @@ pub fn run(a: Args) -> Result<(), CliError> {
             })
             .collect::<Result<_, _>>()?
     };
-    let scenario = super::scenario_arg(&a.scenario)?;
     super::output::prepare_dir(&a.out, "--out")?;
     let plan = scenario
         .plan()
@@ -295,13 +307,22 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
         writeln!(md, "# Fault campaign\n")?;
         writeln!(
             md,
-            "Command: `agv faults --seeds {}{}`. e_max from 2 s after the return to tracking.\n",
+            "Command: `agv faults --seeds {}{}{}`. e_max from 2 s after the return to tracking.\n",
             a.seeds,
             if a.scenario == "paper" {
                 String::new()
             } else {
                 format!(" --scenario {}", a.scenario)
+            },
+            if a.supervisor == Switch::Off {
+                " --supervisor off"
+            } else {
+                ""
             }
+        )?;
+        writeln!(
+            md,
+            "![e_max after recovery per fault and load; the outcome by marker](faults.png) ([SVG](faults.svg))\n"
         )?;
         writeln!(md, "| {} |", header.replace(',', " | "))?;
         writeln!(md, "|{}", "---|".repeat(header.split(',').count()))?;
@@ -331,7 +352,115 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
             row
         })
         .collect();
+    let plot = || -> Result<(), Box<dyn std::error::Error>> {
+        render!(a.out, "faults", (980, 760), draw_campaign, rows);
+        Ok(())
+    };
+    plot().map_err(|e| {
+        CliError::Input(format!("writing the figure into {}: {e}", a.out.display()))
+    })?;
     let text = super::output::json_text(&json!({ "faults": out }))?;
     super::write_file(&a.out, "faults.json", |f| writeln!(f, "{text}"))?;
     say!("{text}")
+}
+
+/// Right end of the figure's error axis (m): larger errors are drawn at it.
+const FIGURE_E_MAX: f64 = 0.08;
+
+/// The campaign's figure: per fault (a row) and load (a colour), `e_max` after recovery, the
+/// marker telling the outcome (disc: goal reached; cross: protective stop; triangle: failed);
+/// a run with a collision is ringed. The bound, 0.05 m, dashed.
+fn draw_campaign<'a, DB: DrawingBackend + 'a>(
+    root: &'a DrawingArea<DB, Shift>,
+    rows: &[Row],
+) -> plot::DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let mut kinds: Vec<&str> = Vec::new();
+    for r in rows {
+        if !kinds.contains(&r.label.as_str()) {
+            kinds.push(&r.label);
+        }
+    }
+    let mut loads: Vec<&str> = Vec::new();
+    for r in rows {
+        if !loads.contains(&r.load) {
+            loads.push(r.load);
+        }
+    }
+    let n = kinds.len().max(1);
+    let names = kinds.clone();
+    let label = move |y: &f64| {
+        let i = y.round();
+        if (y - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+            names[names.len() - 1 - i as usize].to_string()
+        } else {
+            String::new()
+        }
+    };
+    let mut c = ChartBuilder::on(root)
+        .caption(
+            format!(
+                "Fault campaign: e_max after recovery by fault and load (beyond {FIGURE_E_MAX} m drawn at the edge)"
+            ),
+            (FONT_FAMILY, 17),
+        )
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(150)
+        .build_cartesian_2d(0.0..FIGURE_E_MAX, -0.6..(n as f64 - 0.4))?;
+    c.configure_mesh()
+        .y_labels(n + 1)
+        .y_label_formatter(&label)
+        .x_desc("e_max after recovery (m)")
+        .label_style((FONT_FAMILY, 13))
+        .axis_desc_style((FONT_FAMILY, 15))
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(210, 210, 210))
+        .draw()?;
+    plot::dashed(
+        &mut c,
+        [(0.05, -0.6), (0.05, n as f64 - 0.4)],
+        RGBColor(120, 120, 120),
+        1,
+        "bound 0.05 m",
+    )?;
+    for (li, load) in loads.iter().enumerate() {
+        let color = PALETTE[(1 + li) % PALETTE.len()];
+        let offset = 0.25 * (li as f64 - 0.5 * (loads.len() as f64 - 1.0));
+        let at = |r: &Row| {
+            let k = kinds.iter().position(|k| *k == r.label).unwrap_or(0);
+            (
+                r.report.e_max.min(FIGURE_E_MAX),
+                (n - 1 - k) as f64 - offset,
+            )
+        };
+        let mine = || rows.iter().filter(move |r| r.load == *load);
+        let s = c.draw_series(
+            mine()
+                .filter(|r| r.report.outcome == Outcome::GoalReached)
+                .map(|r| Circle::new(at(r), 5, color.filled())),
+        )?;
+        s.label(format!("{load}: goal reached"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+        let s = c.draw_series(
+            mine()
+                .filter(|r| r.report.outcome == Outcome::ProtectiveStop)
+                .map(|r| Cross::new(at(r), 6, color.stroke_width(2))),
+        )?;
+        s.label(format!("{load}: protective stop"))
+            .legend(move |(x, y)| Cross::new((x + 10, y), 6, color.stroke_width(2)));
+        c.draw_series(
+            mine()
+                .filter(|r| r.report.outcome == Outcome::Failed)
+                .map(|r| TriangleMarker::new(at(r), 6, color.filled())),
+        )?;
+        c.draw_series(
+            mine()
+                .filter(|r| r.report.collisions > 0)
+                .map(|r| Circle::new(at(r), 10, RGBColor(0, 0, 0).stroke_width(1))),
+        )?;
+    }
+    legend(&mut c, SeriesLabelPosition::LowerRight)
 }

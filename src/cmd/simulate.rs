@@ -130,6 +130,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .map(|t| Fault::parse(t).map_err(|e| CliError::Input(format!("--fault {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
     let (scenario, loads) = scenario_of(&a.scenario)?;
+    // The scenario file's `[[faults]]`, then the command line's.
+    let faults = [scenario.faults.clone(), faults].concat();
     let scenario = match a.seed {
         Some(seed) => scenario.with_seed(seed),
         None => scenario,

@@ -82,6 +82,7 @@ use crate::geometry::Pose;
 use crate::planning::map::{MapError, OccupancyGrid};
 use crate::planning::route::{plan_route, PlannedRoute, RouteError};
 use crate::planning::warehouse;
+use crate::sim::faults::{Fault, FaultError};
 use crate::sim::hierarchy::HierarchySettings;
 use agv_runtime::setting::BadSetting;
 use std::path::{Path, PathBuf};
@@ -167,6 +168,14 @@ pub enum ScenarioFileError {
     /// should have caught it first).
     #[error("resolved settings: {0}")]
     Setting(#[from] BadSetting),
+    /// A `[[faults]]` entry that does not parse or is out of range (its index from 0).
+    #[error("faults[{index}]: {source}")]
+    Fault {
+        /// Index of the entry.
+        index: usize,
+        /// What is wrong with it.
+        source: FaultError,
+    },
     /// The map file of `map.file` cannot be loaded.
     #[error("map.file = {path}: {source}")]
     Map {
@@ -210,7 +219,12 @@ pub struct Scenario {
     pub kinematic: ScenarioSettings,
     /// The hierarchy run (vehicle, load, actuation, noise, seed).
     pub hierarchy: HierarchySettings,
+    /// `[[faults]]`: the faults of the supervised runs (none for the paper's scenario).
+    pub faults: Vec<Fault>,
 }
+
+/// Most `[[faults]]` entries a scenario file may hold.
+pub const MAX_FAULTS: usize = 100;
 
 /// Largest scenario file read (bytes); a scenario of the format is a few kilobytes.
 pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
@@ -227,6 +241,7 @@ impl Scenario {
             poses: warehouse::paper_poses().as_array().to_vec(),
             kinematic: ScenarioSettings::plain(),
             hierarchy: HierarchySettings::default(),
+            faults: Vec::new(),
         }
     }
 

@@ -485,6 +485,25 @@ impl ScenarioFile {
         }
         kinematic.validate()?;
         hierarchy.validate()?;
+        if self.faults.len() > super::MAX_FAULTS {
+            return Err(ScenarioFileError::Conflict {
+                key: "faults".to_string(),
+                message: format!(
+                    "{} entries: allowed at most {}",
+                    self.faults.len(),
+                    super::MAX_FAULTS
+                ),
+            });
+        }
+        let faults = self
+            .faults
+            .iter()
+            .enumerate()
+            .map(|(index, f)| {
+                crate::sim::faults::Fault::parse(&f.text())
+                    .map_err(|source| ScenarioFileError::Fault { index, source })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Scenario {
             name: self.name.clone().unwrap_or_else(|| "scenario".to_string()),
             map_source: map.source,
@@ -492,6 +511,7 @@ impl ScenarioFile {
             poses,
             kinematic,
             hierarchy,
+            faults,
         })
     }
 }

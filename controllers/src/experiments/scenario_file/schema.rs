@@ -33,6 +33,81 @@ pub struct ScenarioFile {
     /// The tuned baselines of Table I.
     #[serde(default)]
     pub baselines: BaselinesSection,
+    /// `[[faults]]`: faults injected into the supervised hierarchy runs (`agv simulate`,
+    /// `agv faults`), each as `agv simulate --fault KIND@T,...` writes it.
+    #[serde(default)]
+    pub faults: Vec<FaultEntry>,
+}
+
+/// One `[[faults]]` entry: `kind` and `at` (s), and the keys of its kind
+/// ([`crate::sim::faults`]); a key its kind does not take is refused.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FaultEntry {
+    /// The kind (`dropout`, `jump`, ... `obstacle`).
+    pub kind: String,
+    /// Start (s, on the reference's clock).
+    pub at: f64,
+    /// Duration (s).
+    #[serde(rename = "for")]
+    pub for_s: Option<f64>,
+    /// Metres (`jump`, `obstacle`'s distance ahead).
+    pub m: Option<f64>,
+    /// Radians (`jump`).
+    pub rad: Option<f64>,
+    /// Standard deviation (`noise_burst`, m).
+    pub std: Option<f64>,
+    /// Payload (`payload_step`, kg).
+    pub kg: Option<f64>,
+    /// Force (`force_step`, `impulse`, N).
+    pub n: Option<f64>,
+    /// Torque (`force_step`, `impulse`, N m).
+    pub nm: Option<f64>,
+    /// Fraction (`torque_saturation`, `weak_motor`, `wheel_slip`).
+    pub fraction: Option<f64>,
+    /// `right` or `left` (`weak_motor`, `wheel_slip`, `stuck_motor`).
+    pub wheel: Option<String>,
+    /// Lateness (`tick_jitter`, ms).
+    pub ms: Option<f64>,
+    /// Iterations (`mpc_iteration_cap`).
+    pub iterations: Option<f64>,
+    /// Ticks (`mpc_failure`).
+    pub ticks: Option<f64>,
+    /// Depth along the path (`obstacle`, m).
+    pub size: Option<f64>,
+    /// Width across the path (`obstacle`, m).
+    pub across: Option<f64>,
+}
+
+impl FaultEntry {
+    /// The entry as `KIND@T[,KEY=VALUE...]`, for [`crate::sim::faults::Fault::parse`].
+    pub fn text(&self) -> String {
+        let mut s = format!("{}@{}", self.kind, self.at);
+        let numbers = [
+            ("for", self.for_s),
+            ("m", self.m),
+            ("rad", self.rad),
+            ("std", self.std),
+            ("kg", self.kg),
+            ("n", self.n),
+            ("nm", self.nm),
+            ("fraction", self.fraction),
+            ("ms", self.ms),
+            ("iterations", self.iterations),
+            ("ticks", self.ticks),
+            ("size", self.size),
+            ("across", self.across),
+        ];
+        for (k, v) in numbers {
+            if let Some(v) = v {
+                s += &format!(",{k}={v}");
+            }
+        }
+        if let Some(w) = &self.wheel {
+            s += &format!(",wheel={w}");
+        }
+        s
+    }
 }
 
 /// `[baselines]`: the baselines' own parts of Table I at the values `agv tune-baselines`

@@ -99,4 +99,25 @@ fn hierarchy_steps_do_not_allocate() {
         states, [true; 4],
         "tracking, degraded, stopping and stopped all visited"
     );
+
+    // The collision monitor (an obstacle sensed, a stop in front of it) and the MPC faults
+    // (the QP capped at one iteration, solves discarded): nothing allocated.
+    let faults = [
+        "obstacle@10",
+        "mpc_iteration_cap@2,for=5",
+        "mpc_failure@8,ticks=2",
+    ]
+    .map(|f| Fault::parse(f).unwrap());
+    let mut h = Hierarchy::with_faults(reference, &settings, &faults).unwrap();
+    let before = allocations();
+    for k in 0..(14.0 / HIGH_TICK_S) as usize {
+        h.tick(t0 + k as f64 * HIGH_TICK_S);
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "allocations with the collision monitor and the MPC faults"
+    );
+    assert!(h.controller().needs_route(), "stopped in front of the box");
+    assert!(h.controller().mpc().stats().capped > 0);
 }

@@ -38,6 +38,8 @@ fn short_faults_are_ridden_through_to_the_goal() {
         "weak_motor@10,fraction=0.5",
         "wheel_slip@10,for=1",
         "tick_jitter@10,ms=40",
+        "mpc_iteration_cap@10,iterations=1",
+        "mpc_failure@10,ticks=2",
     ] {
         let r = run(fault);
         assert_eq!(r.outcome, Outcome::GoalReached, "{fault}: {r:?}");
@@ -57,6 +59,7 @@ fn long_pose_faults_stop_within_the_limits_and_resume_when_the_pose_returns() {
         ("dropout@10,for=2", StopReason::PoseLost),
         ("nan_pose@10,for=1", StopReason::PoseLost),
         ("jump@10,for=1,m=0.5,rad=0.2", StopReason::TrackingError),
+        ("mpc_failure@10,ticks=10", StopReason::MpcFailures),
     ] {
         let r = run(fault);
         assert_eq!(r.outcome, Outcome::GoalReached, "{fault}: {r:?}");
@@ -80,6 +83,36 @@ fn long_pose_faults_stop_within_the_limits_and_resume_when_the_pose_returns() {
         assert!(r.max_decel <= 0.55, "{fault}: deceleration {}", r.max_decel);
         clean(&r, fault);
     }
+}
+
+#[test]
+fn an_obstacle_stops_the_vehicle_before_it_and_the_route_goes_round_it() {
+    let r = run("obstacle@10,m=2,size=0.4");
+    assert_eq!(r.outcome, Outcome::GoalReached, "{r:?}");
+    assert_eq!(r.stop_reason, StopReason::Obstacle);
+    let stop = r.stop_clearance_m.expect("a stop for the obstacle");
+    assert!(stop >= 0.3, "stopped {stop} m before the box");
+    assert_eq!(r.replans, 1);
+    assert!(r.e_max <= 0.05, "e_max {} after the return", r.e_max);
+    assert!(r.max_decel <= 0.55, "deceleration {}", r.max_decel);
+    clean(&r, "obstacle");
+    // A wall across the whole map: no way round, the vehicle stays stopped before it.
+    let r = run("obstacle@10,m=2,size=0.4,across=100");
+    assert_eq!(r.outcome, Outcome::ProtectiveStop, "{r:?}");
+    assert_eq!(r.stop_reason, StopReason::Obstacle);
+    assert!(r.stop_clearance_m.unwrap() >= 0.3);
+    assert_eq!(r.replans, 1);
+    clean(&r, "obstacle_blocking");
+}
+
+#[test]
+fn without_the_supervisor_the_obstacle_is_hit() {
+    let f = Fault::parse("obstacle@10").unwrap();
+    let mut off = HierarchySettings::default();
+    off.controller.supervisor.enabled = false;
+    let r = run_with_faults(plan(), &off, &[f]).unwrap();
+    assert!(r.collisions > 0, "{r:?}");
+    assert_eq!(r.replans, 0);
 }
 
 #[test]
@@ -118,6 +151,17 @@ fn faults_are_parsed_and_bad_ones_named_with_the_range() {
         [12.5, 1.0, 0.4, -0.1]
     );
     assert_eq!(Fault::parse("stuck_motor@3,wheel=left").unwrap().wheel, 1);
+    // Every kind's text reads back to the same fault.
+    for kind in FaultKind::ALL {
+        let f = Fault::new(kind, 3.0);
+        assert_eq!(Fault::parse(&f.text()).unwrap(), f, "{}", f.text());
+    }
+    let o = Fault::parse("obstacle@4,size=0.6").unwrap();
+    assert_eq!(
+        [o.size, o.size2, o.size3],
+        [2.0, 0.6, 0.6],
+        "across follows size"
+    );
     for (bad, says) in [
         ("dropout", "KIND@T"),
         ("melt@3", "unknown kind"),
@@ -128,6 +172,14 @@ fn faults_are_parsed_and_bad_ones_named_with_the_range() {
         ("weak_motor@1,fraction=2", "allowed 0 <= fraction <= 1"),
         ("stuck_motor@1,wheel=middle", "right or left"),
         ("tick_jitter@1,ms=400", "allowed 0 <= ms <= 40"),
+        ("mpc_failure@1,for=1", "lasts `ticks`"),
+        ("mpc_failure@1,ticks=1.5", "a whole number"),
+        (
+            "mpc_iteration_cap@1,iterations=0",
+            "allowed 1 <= iterations",
+        ),
+        ("obstacle@1,m=0.5", "allowed 1 <= m"),
+        ("obstacle@1,across=1000", "allowed 0.05 <= across"),
     ] {
         let e = Fault::parse(bad).unwrap_err().to_string();
         assert!(e.contains(says), "{bad}: {e}");

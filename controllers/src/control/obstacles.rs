@@ -260,7 +260,7 @@ mod tests {
     fn bad_boxes_and_a_full_monitor_are_refused() {
         let mut m = CollisionMonitor::new(CollisionMonitorSettings::default()).unwrap();
         let bad = ObstacleBox::around(f64::NAN, 0.0, 0.1, 0.1);
-        assert_eq!(m.add(bad), Err(ObstacleError::Invalid(bad)));
+        assert!(matches!(m.add(bad), Err(ObstacleError::Invalid(_))));
         let flipped = ObstacleBox::around(0.0, 0.0, -1.0, 0.1);
         assert!(m.add(flipped).is_err());
         for _ in 0..MAX_OBSTACLES {

@@ -331,4 +331,33 @@ mod tests {
             "load.payload_kg = -3: out of range, allowed 0 <= payload_kg <= 90 (three times the vehicle's mass)"
         );
     }
+
+    #[test]
+    fn faults_are_read_and_bad_ones_named() {
+        let resolve = |extra: &str| {
+            ScenarioFile::parse(&format!("{MIN}{extra}"))
+                .map_err(|e| e.to_string())
+                .and_then(|f| f.resolve(Path::new(".")).map_err(|e| e.to_string()))
+        };
+        let s = resolve(
+            "[[faults]]\nkind = \"dropout\"\nat = 10\nfor = 2\n[[faults]]\nkind = \"weak_motor\"\nat = 5\nwheel = \"left\"\nfraction = 0.4\n",
+        )
+        .unwrap();
+        assert_eq!(s.faults.len(), 2);
+        assert_eq!(s.faults[0], Fault::parse("dropout@10,for=2").unwrap());
+        assert_eq!(
+            s.faults[1],
+            Fault::parse("weak_motor@5,wheel=left,fraction=0.4").unwrap()
+        );
+        assert!(Scenario::paper().faults.is_empty());
+        let e = resolve("[[faults]]\nkind = \"dropout\"\nat = 1\nkg = 3\n").unwrap_err();
+        assert!(
+            e.starts_with("faults[0]: fault `dropout@1,kg=3`: unknown key `kg`"),
+            "{e}"
+        );
+        let e = resolve("[[faults]]\nkind = \"melt\"\nat = 1\n").unwrap_err();
+        assert!(e.contains("unknown kind"), "{e}");
+        let e = resolve("[[faults]]\nkind = \"dropout\"\nat = 1\ncolour = 3\n").unwrap_err();
+        assert!(e.starts_with("faults[0].colour: unknown key"), "{e}");
+    }
 }

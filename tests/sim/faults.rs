@@ -116,12 +116,19 @@ fn without_the_supervisor_the_obstacle_is_hit() {
 }
 
 #[test]
-fn a_lasting_fault_ends_in_a_protective_stop() {
-    let r = run("stuck_motor@10,wheel=right");
-    assert_eq!(r.outcome, Outcome::ProtectiveStop, "{r:?}");
-    assert_ne!(r.stop_reason, StopReason::None);
-    assert_eq!(r.nan_count, 0);
-    assert_eq!(r.limit_violations, 0);
+fn a_stuck_motor_ends_in_a_protective_stop_that_holds_the_translation() {
+    let f = Fault::parse("stuck_motor@10,wheel=right").unwrap();
+    for load in [Load::Payload { mass_kg: 0.0 }, Load::Case2] {
+        let r = run_with_faults(plan(), &HierarchySettings::with(load, 1), &[f]).unwrap();
+        assert_eq!(r.outcome, Outcome::ProtectiveStop, "{load:?}: {r:?}");
+        assert_eq!(r.stop_reason, StopReason::MotorFault, "{load:?}");
+        assert!(
+            r.max_decel <= 0.55,
+            "{load:?}: deceleration {}",
+            r.max_decel
+        );
+        clean(&r, "stuck_motor");
+    }
 }
 
 #[test]

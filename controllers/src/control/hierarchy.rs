@@ -374,6 +374,8 @@ pub struct HierarchyController {
     monitor: CollisionMonitor,
     /// Stopped for an obstacle, and no new reference since: the path stays blocked.
     blocked: bool,
+    /// The largest wheel input the RESO can give ([`HierarchyController::wheel_cap`]).
+    wheel_cap: f64,
     /// The reference's clock is the step's time minus this (s): zero until a stop's end
     /// re-times the reference from the current pose.
     time_offset_s: f64,
@@ -400,6 +402,7 @@ impl HierarchyController {
             supervisor: Supervisor::new(settings.supervisor)?,
             monitor: CollisionMonitor::new(settings.collision)?,
             blocked: false,
+            wheel_cap: Self::wheel_cap(&settings),
             time_offset_s: 0.0,
             has_reference: false,
         })
@@ -454,6 +457,15 @@ impl HierarchyController {
     /// ([`HierarchyController::set_reference_from`]), planned outside the 20 Hz tick.
     pub fn needs_route(&self) -> bool {
         self.blocked && self.supervisor.state() == SupervisorState::Stopped
+    }
+
+    /// The largest wheel input the RESO can give: the wheel limit, or `eq22`'s mix of the two
+    /// channels' output bounds `M_v (1 + eps/2)` and `M_omega (1 + eps/2)` when smaller. A
+    /// wheel at it (0.99 of it) counts as saturated for the supervisor.
+    pub fn wheel_cap(settings: &HierarchyControllerSettings) -> f64 {
+        let r = settings.effective_reso();
+        let mix = 0.5 * (r.m_v + r.m_omega) * (1.0 + 0.5 * r.eps);
+        mix.min(r.wheel_output_max)
     }
 
     /// Caps the tracking MPC's QP iterations per solve ([`TrackingMpc::set_iteration_cap`]).
@@ -616,10 +628,15 @@ impl HierarchyController {
     /// # Allocation
     /// None.
     pub fn step_low(&mut self, m: &VelocityMeasurement) -> WheelCommand {
+        self.reso
+            .set_translation_only(self.supervisor.translation_only());
         let u = self.reso.step(m.v_mps, m.omega_radps);
-        let limit = 0.999 * self.settings.wheel_output_max();
-        self.supervisor
-            .low_step(u.right.abs().max(u.left.abs()) >= limit, LOW_TICK_S);
+        let limit = 0.99 * self.wheel_cap;
+        self.supervisor.low_step(
+            u.right.abs().max(u.left.abs()) >= limit,
+            [m.v_mps, m.omega_radps],
+            LOW_TICK_S,
+        );
         WheelCommand {
             wheels: WheelInput {
                 right: u.right,

@@ -74,6 +74,10 @@ pub enum StopReason {
     /// The collision monitor predicted a collision with a sensed obstacle along the MPC's
     /// prediction and the braking after it (`control::obstacles`).
     Obstacle = 7,
+    /// Stopping or stopped, the vehicle did not follow the command down for `max_unheld_s`:
+    /// the wheels cannot hold it (a motor lost). The stop latches, and the low level brakes the translation
+    /// alone ([`Supervisor::translation_only`]).
+    MotorFault = 8,
 }
 
 impl StopReason {
@@ -88,6 +92,7 @@ impl StopReason {
             Self::WheelSaturation => "wheel_saturation",
             Self::Cleared => "cleared",
             Self::Obstacle => "obstacle",
+            Self::MotorFault => "motor_fault",
         }
     }
 }
@@ -131,7 +136,8 @@ pub struct SupervisorSettings {
     pub max_tracking_error_m: f64,
     /// MPC ticks failing in a row that stop the vehicle. Default 3.
     pub max_mpc_failures: u32,
-    /// Longest time a wheel input may stay at its limit (s). Default 0.3.
+    /// Longest time a wheel input may stay at its limit (s; the time below the limit counts
+    /// back down, so short dips do not reset it). Default 0.3.
     pub max_saturation_s: f64,
     /// Deceleration of the stop (m/s^2). Default 0.5.
     pub decel_mps2: f64,
@@ -144,6 +150,13 @@ pub struct SupervisorSettings {
     pub max_stops: u32,
     /// The window of `max_stops` (s). Default 30.
     pub restart_window_s: f64,
+    /// At rest: the measured `|v|` at most this (m/s). Default 0.05.
+    pub rest_speed_mps: f64,
+    /// At rest: the measured `|omega|` at most this (rad/s). Default 0.2.
+    pub rest_turn_radps: f64,
+    /// Longest time stopping or stopped with the measured velocity above the command by more
+    /// than the rest tolerances before a motor fault latches (s). Default 0.5.
+    pub max_unheld_s: f64,
 }
 
 impl Default for SupervisorSettings {
@@ -159,6 +172,9 @@ impl Default for SupervisorSettings {
             clear_ticks: 10,
             max_stops: 3,
             restart_window_s: 30.0,
+            rest_speed_mps: 0.05,
+            rest_turn_radps: 0.2,
+            max_unheld_s: 0.5,
         }
     }
 }
@@ -183,6 +199,9 @@ impl SupervisorSettings {
                 allowed: "1 <= max_stops <= 16",
             });
         }
+        positive("rest_speed_mps", self.rest_speed_mps)?;
+        positive("rest_turn_radps", self.rest_turn_radps)?;
+        positive("max_unheld_s", self.max_unheld_s)?;
         positive("restart_window_s", self.restart_window_s)
     }
 }
@@ -227,6 +246,13 @@ pub struct Supervisor {
     /// Times of the last `max_stops` stops (a ring; -inf when unused).
     stops: [f64; MAX_STOPS],
     latched: bool,
+    /// The vehicle's measured velocities were at rest at the last low-level step.
+    at_rest: bool,
+    /// Time stopping or stopped with the vehicle not following the command down (s).
+    unheld_s: f64,
+    /// The measured `(v, omega)` of the last low-level step.
+    velocity: [f64; 2],
+    motor_fault: bool,
 }
 
 /// Most `max_stops` a supervisor keeps count of.
@@ -258,6 +284,10 @@ impl Supervisor {
             resume: false,
             stops: [f64::NEG_INFINITY; MAX_STOPS],
             latched: false,
+            at_rest: true,
+            unheld_s: 0.0,
+            velocity: [0.0; 2],
+            motor_fault: false,
         })
     }
 
@@ -292,10 +322,36 @@ impl Supervisor {
         core::mem::take(&mut self.resume)
     }
 
-    /// The low level's report of one 100 Hz step: a wheel input at its limit, or not.
-    pub fn low_step(&mut self, saturated: bool, dt: f64) {
+    /// A motor fault has latched: the low level is to brake the translation alone (with one
+    /// wheel lost the other cannot stop both the translation and the turn; a turn on the
+    /// spot sweeps nothing beyond the footprint).
+    pub fn translation_only(&self) -> bool {
+        self.motor_fault
+    }
+
+    /// The low level's report of one 100 Hz step: a wheel input at its limit, or not, and the
+    /// measured `(v, omega)` (a non-finite value is not at rest).
+    pub fn low_step(&mut self, saturated: bool, velocity: [f64; 2], dt: f64) {
+        // Leaky: a wheel held at its limit with short dips below it still counts.
         self.saturated_s = if saturated {
             self.saturated_s + dt
+        } else {
+            (self.saturated_s - dt).max(0.0)
+        };
+        self.velocity = velocity;
+        let s = &self.settings;
+        self.at_rest =
+            velocity[0].abs() <= s.rest_speed_mps && velocity[1].abs() <= s.rest_turn_radps;
+        // Stopping or stopped, the vehicle is to follow the command down (within the rest
+        // tolerances); NaN compares false, so a non-finite sample is not held.
+        let held = velocity[0].abs() <= self.output[0].abs() + s.rest_speed_mps
+            && velocity[1].abs() <= self.output[1].abs() + s.rest_turn_radps;
+        let stopping = matches!(
+            self.state,
+            SupervisorState::Stopping | SupervisorState::Stopped
+        );
+        self.unheld_s = if stopping && !held {
+            self.unheld_s + dt
         } else {
             0.0
         };
@@ -376,8 +432,15 @@ impl Supervisor {
                 }
                 f.command
             }
-            SupervisorState::Stopping => self.ramp(f),
+            SupervisorState::Stopping => {
+                self.check_motor(f.t);
+                self.ramp(f)
+            }
             SupervisorState::Stopped => {
+                self.check_motor(f.t);
+                if self.state == SupervisorState::Stopping {
+                    return self.ramp(f);
+                }
                 // While stopped a tracking error is measured against the path, not the
                 // clock: the reference is re-timed at the return, so only the other causes
                 // (and the error after re-timing, next tick) keep it stopped.
@@ -386,7 +449,7 @@ impl Supervisor {
                     Some(_) => true,
                     None => false,
                 };
-                self.clear = if holds || !f.pose_ok || self.latched {
+                self.clear = if holds || !f.pose_ok || self.latched || !self.at_rest {
                     0
                 } else {
                     self.clear + 1
@@ -404,15 +467,43 @@ impl Supervisor {
         }
     }
 
+    /// Stopping or stopped, the vehicle has not followed the command down for longer than
+    /// `max_unheld_s`: a motor fault, which latches the stop and starts the ramp again from
+    /// the measured speed (the translation alone is braked, [`Supervisor::translation_only`]).
+    fn check_motor(&mut self, t: f64) {
+        if self.unheld_s > self.settings.max_unheld_s && !self.motor_fault {
+            self.motor_fault = true;
+            self.latched = true;
+            // The translation is braked from the speed it has, at the stop's deceleration.
+            let v = self.velocity[0];
+            self.output = [if v.is_finite() { v } else { 0.0 }, 0.0];
+            let was = self.state;
+            self.go(t, SupervisorState::Stopping, StopReason::MotorFault);
+            // Already stopping: the new reason is still a row of events.csv.
+            if was == SupervisorState::Stopping && self.n_transitions < self.transitions.len() {
+                self.transitions[self.n_transitions] = Transition {
+                    t,
+                    from: SupervisorState::Stopping,
+                    to: SupervisorState::Stopping,
+                    reason: StopReason::MotorFault,
+                };
+                self.n_transitions += 1;
+            }
+        }
+    }
+
     /// One step of the stop's ramp towards zero.
     fn ramp(&mut self, f: &TickFacts) -> [f64; 2] {
         let s = &self.settings;
         // The command ramps at RAMP_MARGIN of the limits: the low level follows a ramp of
         // held commands with a transient of its own.
-        let step = [
-            RAMP_MARGIN * s.decel_mps2 * f.dt,
-            RAMP_MARGIN * s.decel_radps2 * f.dt,
-        ];
+        // After a motor fault one wheel brakes alone, with transients of its own: half rate.
+        let rate = if self.motor_fault {
+            0.5 * RAMP_MARGIN
+        } else {
+            RAMP_MARGIN
+        };
+        let step = [rate * s.decel_mps2 * f.dt, rate * s.decel_radps2 * f.dt];
         for i in 0..2 {
             let x = self.output[i];
             self.output[i] = if x.abs() <= step[i] {
@@ -541,7 +632,7 @@ mod tests {
         );
         let sat = run(&|s, t| {
             for _ in 0..5 {
-                s.low_step(t > 0.5, 0.01);
+                s.low_step(t > 0.5, [0.0; 2], 0.01);
             }
             s.step(&facts(t, true, true, 0.0, 0.3))
         });
@@ -567,6 +658,40 @@ mod tests {
         assert_eq!(stops, 3);
         assert!(s.latched());
         assert_eq!(s.state(), SupervisorState::Stopped);
+    }
+
+    #[test]
+    fn a_vehicle_that_does_not_follow_the_stop_is_a_motor_fault() {
+        let mut s = Supervisor::new(SupervisorSettings::default()).unwrap();
+        let mut t = 0.0;
+        // A tracking error stops the vehicle; it keeps its 0.4 m/s.
+        let mut rows = Vec::new();
+        for _ in 0..60 {
+            t += 0.05;
+            for _ in 0..5 {
+                s.low_step(false, [0.4, 0.0], 0.01);
+            }
+            s.step(&facts(t, true, true, 0.5, 0.4));
+            rows.extend_from_slice(s.transitions());
+        }
+        assert!(s.translation_only());
+        assert!(s.latched());
+        assert_eq!(s.reason(), StopReason::MotorFault);
+        assert!(
+            rows.iter().any(|e| e.reason == StopReason::MotorFault),
+            "{rows:?}"
+        );
+        // A vehicle that follows the ramp down is no fault.
+        let mut s = Supervisor::new(SupervisorSettings::default()).unwrap();
+        let mut v = 0.4;
+        for k in 0..100 {
+            for _ in 0..5 {
+                s.low_step(false, [v, 0.0], 0.01);
+            }
+            v = s.step(&facts(0.05 * k as f64, true, true, 0.5, v))[0];
+        }
+        assert!(!s.translation_only());
+        assert_eq!(s.reason(), StopReason::TrackingError);
     }
 
     #[test]

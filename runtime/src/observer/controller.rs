@@ -361,6 +361,8 @@ pub struct ResoController<T = f64> {
     estimator: Option<PayloadEstimator<T>>,
     /// `[v_max, w_max, k_vw, v_lim, gain]` of the envelope (caps with the margin), in `T`.
     envelope: Option<[T; 5]>,
+    /// The turn channel's output left out of `eq22` ([`ResoController::set_translation_only`]).
+    translation_only: bool,
 }
 
 impl ResoController {
@@ -409,7 +411,23 @@ impl<T: Real> ResoController<T> {
             lim: T::from_f64(s.wheel_output_max),
             estimator,
             envelope,
+            translation_only: false,
         })
+    }
+
+    /// With `on`, `eq22` takes the linear channel's output alone (both wheels the same input):
+    /// the translation is controlled and the turn left free. For a vehicle that has lost a
+    /// motor, the other wheel can then still brake the translation, which with both channels
+    /// it cannot (one input, two velocities). Off by default.
+    /// Switching it on clears the linear channel's estimate (the two channels' fight over one
+    /// wheel is not a disturbance the braking should carry on with); the payload estimate no
+    /// longer updates the gains (one wheel's response is not the payload's).
+    pub fn set_translation_only(&mut self, on: bool) {
+        if on && !self.translation_only {
+            let s = self.v.state();
+            self.v.reset(s);
+        }
+        self.translation_only = on;
     }
 
     /// The payload estimator, when [`ResoSettings::adaptation`] is set.
@@ -495,8 +513,10 @@ impl<T: Real> ResoController<T> {
                 }
                 est.b0()
             };
-            self.v.set_b0(b0_v);
-            self.omega.set_b0(b0_w);
+            if !self.translation_only {
+                self.v.set_b0(b0_v);
+                self.omega.set_b0(b0_w);
+            }
         }
         let [bv, bw] = self.accel_bounds(v, omega);
 
@@ -519,6 +539,7 @@ impl<T: Real> ResoController<T> {
             bw,
         );
 
+        let uw = if self.translation_only { T::ZERO } else { uw };
         // eq22, then the per-wheel limit; the observers see what is actually applied.
         let right = (T::HALF * (uv + uw)).clamp(-lim, lim);
         let left = (T::HALF * (uv - uw)).clamp(-lim, lim);

@@ -37,7 +37,8 @@ pub struct Args {
     /// Scenario: `paper` or a TOML scenario file (its load is replaced by the campaign's).
     #[arg(long, default_value = "paper")]
     pub scenario: String,
-    /// Noise seeds per fault and load (seeds 1..=N), 1 ..= 100.
+    /// Noise seeds per fault and load (seeds 1..=N), 1 ..= 100; at most 600 runs in all
+    /// (the campaign's 20 faults: `--seeds` up to 10).
     #[arg(long, default_value_t = 1)]
     pub seeds: u64,
     /// Worker threads (default: one per core), 1 ..= 256.
@@ -64,6 +65,10 @@ pub enum Switch {
     /// Off.
     Off,
 }
+
+/// Most runs of one campaign: a run of the paper's task takes about 0.1 s of a core, so 600
+/// stay within a minute on two cores.
+const MAX_RUNS: usize = 600;
 
 /// Start of the campaign's faults (s): the vehicle is cruising on the first leg.
 const AT_S: f64 = 10.0;
@@ -208,6 +213,14 @@ pub fn run(a: Args) -> Result<(), CliError> {
                 cases.push((label.clone(), *fault, load_name, load, seed));
             }
         }
+    }
+    if cases.len() > MAX_RUNS {
+        return Err(CliError::Input(format!(
+            "{} faults x 3 loads x {} seeds = {} runs: allowed at most {MAX_RUNS} (fewer --seeds or faults)",
+            faults.len(),
+            a.seeds,
+            cases.len()
+        )));
     }
     let bar = super::progress_bar(cases.len() as u64, "fault runs");
     let run_one = |(label, fault, load_name, load, seed): &(

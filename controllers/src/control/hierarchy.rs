@@ -599,8 +599,10 @@ impl HierarchyController {
         if self.supervisor.take_resume() {
             self.retime(m.time_s, m.pose());
         }
-        // The command is projected onto the limit set (the supervisor only scales it down),
-        // hence finite; a rejected command would keep the previous one.
+        // The supervisor scales the tracker's (projected) command down, or ramps down from a
+        // measured speed after a motor fault: projected again, so it is finite and within the
+        // limits whatever came in; a rejected command would keep the previous one.
+        let u = super::tracker::project_command(&self.settings.tracking.limits, u[0], u[1]);
         let _ = self.reso.set_command(u[0], u[1]);
         VelocityCommand {
             v_mps: u[0],

@@ -174,7 +174,7 @@ impl Default for SupervisorSettings {
             restart_window_s: 30.0,
             rest_speed_mps: 0.05,
             rest_turn_radps: 0.2,
-            max_unheld_s: 0.5,
+            max_unheld_s: 0.25,
         }
     }
 }
@@ -497,9 +497,9 @@ impl Supervisor {
         let s = &self.settings;
         // The command ramps at RAMP_MARGIN of the limits: the low level follows a ramp of
         // held commands with a transient of its own.
-        // After a motor fault one wheel brakes alone, with transients of its own: half rate.
+        // After a motor fault one wheel brakes alone, with transients of its own: 0.6 of it.
         let rate = if self.motor_fault {
-            0.5 * RAMP_MARGIN
+            0.6 * RAMP_MARGIN
         } else {
             RAMP_MARGIN
         };

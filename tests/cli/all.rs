@@ -509,12 +509,21 @@ fn faults_runs_a_fault_and_names_bad_ones() {
             "min_clearance_m",
             "max_v",
             "max_decel",
+            "replans",
+            "replan_ms",
         ] {
             assert!(r.get(key).is_some(), "{key} in {r}");
         }
         assert_eq!(r["outcome"], "goal_reached", "{r}");
         assert_eq!(r["stop_reason"], "pose_lost", "{r}");
+        assert!(r.get("stop_clearance_m").is_none(), "no obstacle: {r}");
     }
+    // The campaign's figure, linked from the report.
+    let png = std::fs::read(out.join("faults.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "faults.png");
+    assert!(out.join("faults.svg").exists());
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("](faults.png)"), "{report}");
     let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
     assert!(
         events.starts_with("kind,load,seed,t,from,to,reason\n"),
@@ -522,10 +531,41 @@ fn faults_runs_a_fault_and_names_bad_ones() {
     );
     assert!(events.contains(",stopping,stopped,pose_lost"), "{events}");
     assert!(out.join("faults.csv").exists() && out.join("report.md").exists());
+    // An obstacle: stopped before it with the supervisor, driven into without.
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "faults",
+            "--fault",
+            "obstacle@10",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (code, stdout, err) = agv(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        v["faults"].as_array().unwrap().clone()
+    };
+    for r in run(&[]) {
+        assert_eq!(r["outcome"], "goal_reached", "{r}");
+        assert_eq!(r["stop_reason"], "obstacle", "{r}");
+        assert_eq!(r["collisions"], 0, "{r}");
+        assert!(r["stop_clearance_m"].as_f64().unwrap() >= 0.3, "{r}");
+        assert_eq!(r["replans"], 1, "{r}");
+    }
+    for r in run(&["--supervisor", "off"]) {
+        assert!(r["collisions"].as_u64().unwrap() > 0, "{r}");
+        assert_eq!(r["stop_reason"], "none", "{r}");
+    }
+    let (code, _, err) = agv(&["faults", "--seeds", "20", "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("allowed at most 600"), "{err}");
     for (bad, says) in [
         ("melt@3", "unknown kind"),
         ("dropout@1,for=-1", "allowed 0 < for"),
         ("payload_step@1,kg=1e9", "allowed 0 <= kg <= 500"),
+        ("obstacle@1,m=0.2", "allowed 1 <= m"),
+        ("mpc_failure@1,ticks=0", "allowed 1 <= ticks"),
     ] {
         let (code, _, err) = agv(&["faults", "--fault", bad, "--out", out.to_str().unwrap()]);
         assert_eq!(code, 2, "{bad}: {err}");

@@ -98,3 +98,29 @@ fn simulate_with_faults_adds_the_supervised_runs() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a finite number"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A scenario file's `[[faults]]` (scenarios/faults.toml: an obstacle, a dropout, a payload
+/// step) in `agv simulate`'s supervised run: the obstacle stopped for and driven round.
+#[test]
+fn a_scenarios_faults_are_run_by_simulate() {
+    let dir = std::env::temp_dir().join(format!("agv-simulate-sfaults-{}", std::process::id()));
+    let out = agv()
+        .args(["simulate", "--scenario", "scenarios/faults.toml", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["faults"].as_array().expect("faults");
+    assert_eq!(rows.len(), 1, "the file's load: {rows:?}");
+    let r = &rows[0];
+    assert_eq!(r["outcome"], "goal_reached", "{r}");
+    assert_eq!(r["collisions"], 0, "{r}");
+    assert_eq!(r["replans"], 1, "{r}");
+    assert!(r["stop_clearance_m"].as_f64().unwrap() >= 0.3, "{r}");
+    let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+    assert!(events.contains(",tracking,stopping,obstacle"), "{events}");
+    assert!(events.contains(",degraded,stopping,pose_lost"), "{events}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

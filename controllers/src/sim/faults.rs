@@ -303,6 +303,15 @@ impl Fault {
                 self.at_s
             ));
         }
+        if self.kind == FaultKind::MpcFailure
+            && !(1.0..=MAX_FAULT_TIME_S / HIGH_TICK_S).contains(&self.size)
+        {
+            return Err(format!(
+                "ticks = {}: allowed 1 <= ticks <= {}",
+                self.size,
+                MAX_FAULT_TIME_S / HIGH_TICK_S
+            ));
+        }
         if !(self.duration_s > 0.0 && self.duration_s <= MAX_FAULT_TIME_S)
             && self.duration_s != f64::INFINITY
         {

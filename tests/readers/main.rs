@@ -108,6 +108,7 @@ fn scenario_files_keep_their_properties() {
         include_bytes!("../../scenarios/default.toml").to_vec(),
         include_bytes!("../../scenarios/case2.toml").to_vec(),
         include_bytes!("../../scenarios/tour.toml").to_vec(),
+        include_bytes!("../../scenarios/faults.toml").to_vec(),
     ];
     run(
         "scenario TOML",

@@ -89,6 +89,12 @@ pub fn scenario_toml(data: &[u8]) {
             Ok(s) => {
                 assert!(s.poses.len() >= 2, "a scenario has a start and a goal");
                 assert!(s.poses.iter().all(|p| p.x.is_finite() && p.y.is_finite()));
+                // `[[faults]]`: each in range and written back as it was read.
+                for f in &s.faults {
+                    assert!(f.validate().is_ok(), "{f:?}");
+                    let again = agv_controllers::sim::faults::Fault::parse(&f.text());
+                    assert_eq!(again.as_ref(), Ok(f), "{}", f.text());
+                }
             }
             Err(e) => says_something(&e),
         },

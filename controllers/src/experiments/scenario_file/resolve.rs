@@ -500,6 +500,15 @@ impl ScenarioFile {
             .iter()
             .enumerate()
             .map(|(index, f)| {
+                // The names are single words: a `,`, `@` or `=` in them would read as more keys.
+                for (key, value) in [("kind", Some(&f.kind)), ("wheel", f.wheel.as_ref())] {
+                    if value.is_some_and(|v| v.contains([',', '@', '='])) {
+                        return Err(ScenarioFileError::Conflict {
+                            key: format!("faults[{index}].{key}"),
+                            message: format!("{value:?}: a name, without `,`, `@` or `=`"),
+                        });
+                    }
+                }
                 crate::sim::faults::Fault::parse(&f.text())
                     .map_err(|source| ScenarioFileError::Fault { index, source })
             })

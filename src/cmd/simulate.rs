@@ -132,6 +132,16 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let (scenario, loads) = scenario_of(&a.scenario)?;
     // The scenario file's `[[faults]]`, then the command line's.
     let faults = [scenario.faults.clone(), faults].concat();
+    let boxes = faults
+        .iter()
+        .filter(|f| f.kind == agv_controllers::sim::faults::FaultKind::Obstacle)
+        .count();
+    let most = agv_controllers::control::obstacles::MAX_OBSTACLES;
+    if boxes > most {
+        return Err(CliError::Input(format!(
+            "{boxes} obstacle faults (the scenario's and --fault): allowed at most {most}"
+        )));
+    }
     let scenario = match a.seed {
         Some(seed) => scenario.with_seed(seed),
         None => scenario,

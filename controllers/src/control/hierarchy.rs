@@ -268,6 +268,15 @@ impl HierarchyControllerSettings {
         self.params.wheel_input_max(self.actuation)
     }
 
+    /// The largest wheel input the RESO can give: the wheel limit, or `eq22`'s mix of the two
+    /// channels' output bounds `M_v (1 + eps/2)` and `M_omega (1 + eps/2)` when smaller. A
+    /// wheel at 0.99 of it counts as saturated for the supervisor.
+    pub fn wheel_cap(&self) -> f64 {
+        let r = self.effective_reso();
+        let mix = 0.5 * (r.m_v + r.m_omega) * (1.0 + 0.5 * r.eps);
+        mix.min(r.wheel_output_max)
+    }
+
     /// The limits references are timed for: the tracking limits' `v_max`, `w_max` and `v_lim`
     /// times [`HierarchyControllerSettings::cruise_fraction`].
     pub fn cruise_limits(&self) -> KinematicLimits {
@@ -374,7 +383,7 @@ pub struct HierarchyController {
     monitor: CollisionMonitor,
     /// Stopped for an obstacle, and no new reference since: the path stays blocked.
     blocked: bool,
-    /// The largest wheel input the RESO can give ([`HierarchyController::wheel_cap`]).
+    /// The largest wheel input the RESO can give ([`HierarchyControllerSettings::wheel_cap`]).
     wheel_cap: f64,
     /// The reference's clock is the step's time minus this (s): zero until a stop's end
     /// re-times the reference from the current pose.
@@ -402,7 +411,7 @@ impl HierarchyController {
             supervisor: Supervisor::new(settings.supervisor)?,
             monitor: CollisionMonitor::new(settings.collision)?,
             blocked: false,
-            wheel_cap: Self::wheel_cap(&settings),
+            wheel_cap: settings.wheel_cap(),
             time_offset_s: 0.0,
             has_reference: false,
         })
@@ -435,6 +444,7 @@ impl HierarchyController {
         self.time_offset_s = now_s - reference.first().t;
         self.has_reference = true;
         self.blocked = false;
+        self.monitor.mark_routed();
     }
 
     /// An obstacle reported by the vehicle's sensors, for the collision monitor.
@@ -457,15 +467,6 @@ impl HierarchyController {
     /// ([`HierarchyController::set_reference_from`]), planned outside the 20 Hz tick.
     pub fn needs_route(&self) -> bool {
         self.blocked && self.supervisor.state() == SupervisorState::Stopped
-    }
-
-    /// The largest wheel input the RESO can give: the wheel limit, or `eq22`'s mix of the two
-    /// channels' output bounds `M_v (1 + eps/2)` and `M_omega (1 + eps/2)` when smaller. A
-    /// wheel at it (0.99 of it) counts as saturated for the supervisor.
-    pub fn wheel_cap(settings: &HierarchyControllerSettings) -> f64 {
-        let r = settings.effective_reso();
-        let mix = 0.5 * (r.m_v + r.m_omega) * (1.0 + 0.5 * r.eps);
-        mix.min(r.wheel_output_max)
     }
 
     /// Caps the tracking MPC's QP iterations per solve ([`TrackingMpc::set_iteration_cap`]).
@@ -577,8 +578,9 @@ impl HierarchyController {
         } else {
             0.0
         };
-        let collision_predicted = self.blocked
-            || (pose_ok && !self.monitor.obstacles().is_empty() && self.predicts_collision(m, &c));
+        let predicted =
+            pose_ok && !self.monitor.obstacles().is_empty() && self.predicts_collision(m, &c);
+        let collision_predicted = self.blocked || predicted;
         let u = self.supervisor.step(&TickFacts {
             t: m.time_s,
             dt: HIGH_TICK_S,
@@ -588,11 +590,18 @@ impl HierarchyController {
             command: [c.v, c.w],
             collision_predicted,
         });
+        // Stopping or stopped with a collision ahead, whatever stopped it first: the path is
+        // blocked until a route round the obstacles is given.
         if self
             .supervisor
             .transitions()
             .iter()
             .any(|e| e.to == SupervisorState::Stopping && e.reason == StopReason::Obstacle)
+            || (predicted
+                && matches!(
+                    self.supervisor.state(),
+                    SupervisorState::Stopping | SupervisorState::Stopped
+                ))
         {
             self.blocked = true;
         }

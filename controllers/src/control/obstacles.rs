@@ -9,6 +9,9 @@
 //!                             has  dist(p, box) < footprint_radius_m + margin_m
 //! ```
 //!
+//! A box with a route planned round it ([`CollisionMonitor::mark_routed`]) is checked with no
+//! margin: the footprint touching it.
+//!
 //! Only sensed obstacles are checked: the static map is the planner's matter (the reference
 //! keeps clear of it), so a run without sensed obstacles is unchanged by the monitor.
 
@@ -74,8 +77,8 @@ pub enum ObstacleError {
 pub struct CollisionMonitorSettings {
     /// Radius of the vehicle's footprint (m). Default 0.3.
     pub footprint_radius_m: f64,
-    /// Clearance kept from an obstacle (m): the stop is to end at least this far from it.
-    /// Default 0.35.
+    /// Clearance asked of the prediction from an obstacle not yet routed round (m): a stop is
+    /// triggered when the prediction and its braking come closer than this. Default 0.35.
     pub margin_m: f64,
     /// Time the command is held for the check where the solve was not usable (s). Default 1.
     pub horizon_s: f64,
@@ -118,6 +121,9 @@ pub struct CollisionMonitor {
     settings: CollisionMonitorSettings,
     boxes: [ObstacleBox; MAX_OBSTACLES],
     n: usize,
+    /// The first `routed` boxes have a route planned round them
+    /// ([`CollisionMonitor::mark_routed`]): their margin is 0.
+    routed: usize,
 }
 
 impl CollisionMonitor {
@@ -131,6 +137,7 @@ impl CollisionMonitor {
             settings,
             boxes: [ObstacleBox::default(); MAX_OBSTACLES],
             n: 0,
+            routed: 0,
         })
     }
 
@@ -158,6 +165,14 @@ impl CollisionMonitor {
     /// Forgets every obstacle.
     pub fn clear(&mut self) {
         self.n = 0;
+        self.routed = 0;
+    }
+
+    /// The obstacles held have a route planned round them: from now on only the footprint
+    /// touching one of them is a collision (the route keeps the planner's inflation from them,
+    /// which may be less than the margin where the vehicle stopped close to one).
+    pub fn mark_routed(&mut self) {
+        self.routed = self.n;
     }
 
     /// The obstacles held.
@@ -176,7 +191,15 @@ impl CollisionMonitor {
     }
 
     fn hits(&self, x: f64, y: f64) -> bool {
-        self.clearance(x, y) < self.settings.margin_m
+        let r = self.settings.footprint_radius_m;
+        self.obstacles().iter().enumerate().any(|(i, b)| {
+            let margin = if i < self.routed {
+                0.0
+            } else {
+                self.settings.margin_m
+            };
+            b.distance(x, y) - r < margin
+        })
     }
 
     /// A collision is predicted along `states` (`z_0 .. z_H`, 3 per state) and the braking
@@ -210,6 +233,9 @@ impl CollisionMonitor {
 
     /// [`CollisionMonitor::predicts`] for the command `(v, omega)` held from `pose` for
     /// [`CollisionMonitorSettings::horizon_s`] (unicycle, steps of 0.05 s), then braking.
+    ///
+    /// # Allocation
+    /// None.
     pub fn predicts_held(&self, pose: [f64; 3], command: [f64; 2], decel_mps2: f64) -> bool {
         if self.n == 0 {
             return false;

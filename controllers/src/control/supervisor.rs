@@ -75,8 +75,8 @@ pub enum StopReason {
     /// prediction and the braking after it (`control::obstacles`).
     Obstacle = 7,
     /// Stopping or stopped, the vehicle did not follow the command down for `max_unheld_s`:
-    /// the wheels cannot hold it (a motor lost). The stop latches, and the low level brakes the translation
-    /// alone ([`Supervisor::translation_only`]).
+    /// the wheels cannot hold it (a motor lost). The stop latches, and the low level brakes
+    /// the translation alone ([`Supervisor::translation_only`]).
     MotorFault = 8,
 }
 
@@ -155,7 +155,7 @@ pub struct SupervisorSettings {
     /// At rest: the measured `|omega|` at most this (rad/s). Default 0.2.
     pub rest_turn_radps: f64,
     /// Longest time stopping or stopped with the measured velocity above the command by more
-    /// than the rest tolerances before a motor fault latches (s). Default 0.5.
+    /// than the rest tolerances before a motor fault latches (s). Default 0.25.
     pub max_unheld_s: f64,
 }
 
@@ -475,8 +475,9 @@ impl Supervisor {
             self.motor_fault = true;
             self.latched = true;
             // The translation is braked from the speed it has, at the stop's deceleration.
+            // (The turn's command ramps on as before; the low level leaves the turn free.)
             let v = self.velocity[0];
-            self.output = [if v.is_finite() { v } else { 0.0 }, 0.0];
+            self.output[0] = if v.is_finite() { v } else { 0.0 };
             let was = self.state;
             self.go(t, SupervisorState::Stopping, StopReason::MotorFault);
             // Already stopping: the new reason is still a row of events.csv.

@@ -35,8 +35,8 @@
 //! stage elapsed since a good solve, otherwise [`NmpcStart::Given`] with the plan shifted by the
 //! number of stages elapsed (the last stage repeated). A solve whose status is not
 //! [`SolveStatus::Solved`] (a non-finite value, a numerical error, an infeasible QP; with the
-//! SQP also the iteration cap) is not applied: the stage of the last good plan that covers `t` (plus the lead) is applied
-//! instead and the command is flagged ([`TrackCommand::fallback`], counted in
+//! SQP also the iteration cap) is not applied: the stage of the last good plan that covers `t`
+//! (plus the lead) is applied instead and the command is flagged ([`TrackCommand::fallback`], counted in
 //! [`TrackingStats::fallbacks`]). Past the end of that plan's horizon, or without any good plan,
 //! the fallback is a stop. Budgets are iteration caps only (no time caps), so the same inputs
 //! give the same commands. With [`NmpcMode::Sqp`] a solve is usable only when the SQP
@@ -44,8 +44,8 @@
 //! choose `step_tol` accordingly (the NMPC's status does not tell an SQP cap from a QP cap).
 //! With the real-time iteration, a QP stopped at its iteration cap
 //! ([`TrackingMpc::set_iteration_cap`]) is applied as its iterate projected onto the input set,
-//! feasible and suboptimal ([`TrackingSettings::apply_capped`], counted in
-//! [`TrackingStats::capped`]).
+//! feasible and suboptimal, or as the warm start where that costs less
+//! ([`TrackingSettings::apply_capped`], counted in [`TrackingStats::capped`]).
 //!
 //! `du_0` of `equ:MPC_new` is taken against the input the last good plan scheduled for the
 //! stage before stage 0 (with no lead, the command applied last).
@@ -289,7 +289,8 @@ impl TrackingMpc {
 
     /// Caps the QP solver's iterations per solve at `cap` (`None`: the cap of
     /// [`realtime_dual_settings`]), from the next tick on: a budget cut, as an executive under
-    /// load may impose. A solve stopped at the cap is not applied (the module docs' fallback).
+    /// load may impose. A solve stopped at the cap is applied as the module docs say
+    /// ([`TrackingSettings::apply_capped`]), or is a fallback without it.
     ///
     /// # Allocation
     /// None.
@@ -312,7 +313,8 @@ impl TrackingMpc {
     }
 
     /// The next tick's solve is discarded as failed, as if the solver had returned an error
-    /// (fault injection; [`TrackCommand::fallback`] follows).
+    /// (fault injection; [`TrackCommand::fallback`] follows). Its plan is not kept; the NMPC's
+    /// own warm start is (a solver that failed would leave it too).
     pub fn discard_next_solve(&mut self) {
         self.discard_next = true;
     }

@@ -23,7 +23,7 @@
 //! | `tick_jitter` | `for` (inf), `ms` (40) | the high-level step up to `ms` late (seeded) |
 //! | `mpc_iteration_cap` | `for` (inf), `iterations` (1) | the MPC's QP capped at `iterations` per solve |
 //! | `mpc_failure` | `ticks` (2) | the MPC's solve discarded as failed for `ticks` high-level ticks |
-//! | `obstacle` | `m` (2), `size` (0.4), `across` (`size`) | a box on the planned path `m` ahead of the vehicle (its centre, along the reference), `size` deep and `across` wide; sensed within [`SENSING_RANGE_M`] |
+//! | `obstacle` | `m` (2), `size` (0.4), `across` (`size`) | a box on the planned path `m` ahead of the vehicle (its centre, along the reference; its near face at least [`MIN_OBSTACLE_AHEAD_M`]), `size` deep and `across` wide; sensed within [`SENSING_RANGE_M`] |
 
 use super::hierarchy::{Hierarchy, HierarchySettings};
 use super::noise::LocalisationNoise;
@@ -87,7 +87,7 @@ pub enum FaultKind {
 
 /// Distance within which the vehicle senses an `obstacle` (m, from its centre to the box).
 pub const SENSING_RANGE_M: f64 = 2.0;
-/// Least distance ahead an `obstacle` appears at (m, along the reference).
+/// Least distance ahead an `obstacle`'s near face appears at (m, along the reference).
 pub const MIN_OBSTACLE_AHEAD_M: f64 = 1.0;
 
 impl FaultKind {
@@ -367,7 +367,14 @@ impl Fault {
             FaultKind::Obstacle => {
                 range("m", MIN_OBSTACLE_AHEAD_M, 50.0, self.size)?;
                 range("size", 0.05, 10.0, self.size2)?;
-                range("across", 0.05, 200.0, self.size3)
+                range("across", 0.05, 200.0, self.size3)?;
+                if self.size - 0.5 * self.size2 < MIN_OBSTACLE_AHEAD_M {
+                    return Err(format!(
+                        "m = {}, size = {}: the box's near face m - size/2 must be at least {MIN_OBSTACLE_AHEAD_M} m ahead",
+                        self.size, self.size2
+                    ));
+                }
+                Ok(())
             }
             _ => Ok(()),
         }
@@ -443,6 +450,9 @@ impl FaultInjector {
 
     /// The MPC faults at `t`: the iteration cap in force (`None`: the controller's own) and
     /// whether this tick's solve is to be discarded.
+    ///
+    /// # Allocation
+    /// None.
     pub fn mpc(&self, t: f64) -> (Option<usize>, bool) {
         let (mut cap, mut fail) = (None::<usize>, false);
         for f in &self.faults {
@@ -462,8 +472,13 @@ impl FaultInjector {
     }
 
     /// Places the `obstacle` faults that start at `t` on `reference` (the controller's, its
-    /// clock `t - offset_s`): the box centred `m` ahead along it of the sample nearest
-    /// `position`, aligned with the path's direction there.
+    /// clock `t - offset_s`): the box centred at the first sample at least `m` ahead along it
+    /// of the sample nearest `position` whose near face is at least `m - size/2` from
+    /// `position` (or at its last sample, when less is left), axis-aligned, `size` along and
+    /// `across` across the axis nearer the path's direction there.
+    ///
+    /// # Allocation
+    /// None.
     pub fn place_obstacles(
         &mut self,
         t: f64,
@@ -484,19 +499,25 @@ impl FaultInjector {
                     d(a).total_cmp(&d(b))
                 })
                 .unwrap_or(k);
+            let (along, across) = (0.5 * f.size2, 0.5 * f.size3);
+            let box_at = |j: usize| {
+                let (c, th) = ([s[j].x, s[j].y], s[j].theta);
+                if th.cos().abs() >= th.sin().abs() {
+                    ObstacleBox::around(c[0], c[1], along, across)
+                } else {
+                    ObstacleBox::around(c[0], c[1], across, along)
+                }
+            };
+            // `m` along the path, and its near face as far from the vehicle as on a straight
+            // path (a path that turns back, at a goal, would bring it beside the vehicle).
             let (mut arc, mut j) = (0.0, near);
-            while j + 1 < s.len() && arc < f.size {
+            while j + 1 < s.len()
+                && (arc < f.size || box_at(j).distance(position[0], position[1]) < f.size - along)
+            {
                 arc += (s[j + 1].x - s[j].x).hypot(s[j + 1].y - s[j].y);
                 j += 1;
             }
-            let (c, th) = ([s[j].x, s[j].y], s[j].theta);
-            let (along, across) = (0.5 * f.size2, 0.5 * f.size3);
-            let b = if th.cos().abs() >= th.sin().abs() {
-                ObstacleBox::around(c[0], c[1], along, across)
-            } else {
-                ObstacleBox::around(c[0], c[1], across, along)
-            };
-            self.placed[i] = Some(b);
+            self.placed[i] = Some(box_at(j));
         }
     }
 
@@ -507,6 +528,9 @@ impl FaultInjector {
 
     /// The placed obstacles within [`SENSING_RANGE_M`] of `position` not sensed before, each
     /// once.
+    ///
+    /// # Allocation
+    /// None.
     pub fn newly_sensed(&mut self, position: [f64; 2]) -> Option<ObstacleBox> {
         for i in 0..self.placed.len() {
             if let Some(b) = self.placed[i] {
@@ -718,14 +742,18 @@ pub const MAX_EXTRA_S: f64 = 60.0;
 /// Runs the hierarchy on `plan.mpc_reference` with `faults` until the (re-timed) reference's
 /// end plus the settle time, at most [`MAX_EXTRA_S`] more, and scores it. When the controller
 /// has stopped for a sensed obstacle ([`HierarchyController::needs_route`]), the route to the
-/// goals not yet reached is planned again around the obstacles sensed ([`plan_around`], the
-/// boxes grown by the collision monitor's footprint and margin plus [`REPLAN_MARGIN_M`] less
-/// the planner's inflation) between two ticks, once per set of obstacles, and handed to the
-/// controller ([`HierarchyController::set_reference_from`]); where there is no way round the
-/// vehicle stays stopped.
+/// goals not yet reached (a goal counts as reached once passed within 0.1 m) is planned again
+/// around the obstacles sensed, between two ticks, once per set of obstacles ([`plan_around`];
+/// the boxes grown by the collision monitor's footprint and margin plus [`REPLAN_MARGIN_M`]
+/// less the planner's inflation, but to no nearer than 0.15 m, three cells, outside the
+/// inflation around the vehicle), and handed to the controller
+/// ([`HierarchyController::set_reference_from`]); where there is no way round the vehicle
+/// stays stopped.
 ///
-/// [`HierarchyController::needs_route`]: crate::control::hierarchy::HierarchyController::needs_route
-/// [`HierarchyController::set_reference_from`]: crate::control::hierarchy::HierarchyController::set_reference_from
+/// [`HierarchyController::needs_route`]:
+///     crate::control::hierarchy::HierarchyController::needs_route
+/// [`HierarchyController::set_reference_from`]:
+///     crate::control::hierarchy::HierarchyController::set_reference_from
 ///
 /// # Errors
 /// [`SimError`] for bad settings or faults.
@@ -835,18 +863,24 @@ pub fn run_with_faults(
         if c.needs_route() && sensed != tried_with && next_goal < plan.poses.len() {
             tried_with = sensed;
             replans += 1;
+            let m = out.measured_pose;
+            // Each box grown by `grow`, but never over the vehicle where it stopped (its start
+            // would then lie within the planner's inflation of the box).
             let boxes: Vec<[f64; 4]> = c
                 .collision_monitor()
                 .obstacles()
                 .iter()
-                .map(|b| [b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m])
+                .map(|b| {
+                    let room = b.distance(m[0], m[1]) - plan.settings.inflation_m - 0.15;
+                    let g = grow.min(room.max(0.0));
+                    [b.x_min_m - g, b.y_min_m - g, b.x_max_m + g, b.y_max_m + g]
+                })
                 .collect();
-            let m = out.measured_pose;
             let clock = std::time::Instant::now();
             let route = plan_around(
                 plan,
                 &boxes,
-                grow,
+                0.0,
                 Pose::new(m[0], m[1], m[2]),
                 &plan.poses[next_goal..],
             );

@@ -28,6 +28,7 @@ use crate::control::hierarchy::{
     HierarchyController, HierarchyControllerSettings, PoseMeasurement, VelocityCommand,
     VelocityMeasurement, WheelCommand, HIGH_TICK_S, LOW_TICKS, LOW_TICK_S,
 };
+use crate::control::obstacles::MAX_OBSTACLES;
 use crate::control::tracker::Tracker as _;
 use crate::geometry::Pose;
 use crate::planning::route::PlannedRoute;
@@ -216,6 +217,15 @@ impl Hierarchy {
         for f in faults {
             f.validate().map_err(SimError::Fault)?;
         }
+        let boxes = faults
+            .iter()
+            .filter(|f| f.kind == super::faults::FaultKind::Obstacle)
+            .count();
+        if boxes > MAX_OBSTACLES {
+            return Err(SimError::Fault(format!(
+                "{boxes} obstacle faults: the collision monitor holds at most {MAX_OBSTACLES}"
+            )));
+        }
         let mut controller = HierarchyController::new(settings.controller)?;
         controller.set_reference(reference);
         let mut plant = Plant::new(settings.plant_settings()).map_err(SimError::Plant)?;
@@ -298,7 +308,7 @@ impl Hierarchy {
             self.faults
                 .place_obstacles(t, c.mpc().trajectory(), offset, [p[0], p[1]]);
             while let Some(b) = self.faults.newly_sensed([p[0], p[1]]) {
-                // At most MAX_OBSTACLES are held; one more is not seen.
+                // In range, and at most MAX_OBSTACLES of them (checked at construction).
                 let _ = self.controller.sense_obstacle(b);
             }
         }

@@ -422,6 +422,9 @@ impl<T: Real> ResoController<T> {
     /// Switching it on clears the linear channel's estimate (the two channels' fight over one
     /// wheel is not a disturbance the braking should carry on with); the payload estimate no
     /// longer updates the gains (one wheel's response is not the payload's).
+    ///
+    /// # Allocation
+    /// None.
     pub fn set_translation_only(&mut self, on: bool) {
         if on && !self.translation_only {
             let s = self.v.state();

@@ -355,10 +355,9 @@ mod tests {
             e.starts_with("faults[0]: fault `dropout@1,kg=3`: unknown key `kg`"),
             "{e}"
         );
-        let e = resolve(
-            "[[faults]]\nkind = \"weak_motor\"\nat = 1\nwheel = \"right,fraction=1\"\n",
-        )
-        .unwrap_err();
+        let e =
+            resolve("[[faults]]\nkind = \"weak_motor\"\nat = 1\nwheel = \"right,fraction=1\"\n")
+                .unwrap_err();
         assert!(e.starts_with("faults[0].wheel: "), "{e}");
         let e = resolve("[[faults]]\nkind = \"melt\"\nat = 1\n").unwrap_err();
         assert!(e.contains("unknown kind"), "{e}");

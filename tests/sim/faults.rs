@@ -80,7 +80,7 @@ fn long_pose_faults_stop_within_the_limits_and_resume_when_the_pose_returns() {
             "{fault}: e_max {} after the return",
             r.e_max
         );
-        assert!(r.max_decel <= 0.55, "{fault}: deceleration {}", r.max_decel);
+        assert!(r.max_decel <= 0.5, "{fault}: deceleration {}", r.max_decel);
         clean(&r, fault);
     }
 }
@@ -94,8 +94,16 @@ fn an_obstacle_stops_the_vehicle_before_it_and_the_route_goes_round_it() {
     assert!(stop >= 0.3, "stopped {stop} m before the box");
     assert_eq!(r.replans, 1);
     assert!(r.e_max <= 0.05, "e_max {} after the return", r.e_max);
-    assert!(r.max_decel <= 0.55, "deceleration {}", r.max_decel);
+    assert!(r.max_decel <= 0.5, "deceleration {}", r.max_decel);
     clean(&r, "obstacle");
+    // Nearer (its near face 1 m ahead), and where the path turns back at B beside the vehicle:
+    // still stopped 0.3 m before it, and round it.
+    for fault in ["obstacle@10,m=1.2,size=0.4", "obstacle@50"] {
+        let r = run(fault);
+        assert_eq!(r.outcome, Outcome::GoalReached, "{fault}: {r:?}");
+        assert!(r.stop_clearance_m.unwrap() >= 0.3, "{fault}: {r:?}");
+        clean(&r, fault);
+    }
     // A wall across the whole map: no way round, the vehicle stays stopped before it.
     let r = run("obstacle@10,m=2,size=0.4,across=100");
     assert_eq!(r.outcome, Outcome::ProtectiveStop, "{r:?}");
@@ -122,11 +130,7 @@ fn a_stuck_motor_ends_in_a_protective_stop_that_holds_the_translation() {
         let r = run_with_faults(plan(), &HierarchySettings::with(load, 1), &[f]).unwrap();
         assert_eq!(r.outcome, Outcome::ProtectiveStop, "{load:?}: {r:?}");
         assert_eq!(r.stop_reason, StopReason::MotorFault, "{load:?}");
-        assert!(
-            r.max_decel <= 0.55,
-            "{load:?}: deceleration {}",
-            r.max_decel
-        );
+        assert!(r.max_decel <= 0.5, "{load:?}: deceleration {}", r.max_decel);
         clean(&r, "stuck_motor");
     }
 }
@@ -187,6 +191,7 @@ fn faults_are_parsed_and_bad_ones_named_with_the_range() {
         ),
         ("obstacle@1,m=0.5", "allowed 1 <= m"),
         ("obstacle@1,across=1000", "allowed 0.05 <= across"),
+        ("obstacle@1,m=1.5,size=2", "near face"),
     ] {
         let e = Fault::parse(bad).unwrap_err().to_string();
         assert!(e.contains(says), "{bad}: {e}");

@@ -6,6 +6,11 @@
 //!   long-running planner would. Where `../shared` is absent this benchmark is skipped, saying
 //!   so, and `astar/paper_map` below stands in.
 //! * `astar/paper_map`: A to B of the paper's scenario on the built-in warehouse (400 x 240).
+//! * `plan/scaling/N`: A* from corner to corner of the synthetic shelf floor
+//!   `agv_controllers::testing::shelf_map(N)` (N x N cells at 0.03 m, 3 m tiles with one shelf
+//!   each, inflated by 0.3 m) for N = 400, 1000, 2200: 30x the area, 27x the cells expanded,
+//!   the same aisles and shelves at every size. Throughput is in expanded cells, so criterion's
+//!   `thrpt` is the cost per expanded cell (the flatness test).
 //! * `map/inflate/warehouse` (or `map/inflate/paper_map`): the exact distance transform and
 //!   inflation of the whole map.
 //! * `velocity/paper_scenario`: the reference velocity planner on A -> B -> C (A* poses, about
@@ -21,7 +26,7 @@ use agv_controllers::planning::map::OccupancyGrid;
 use agv_controllers::planning::velocity::{self, VelocitySettings};
 use agv_controllers::planning::warehouse;
 use agv_runtime::limits::KinematicLimits;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn shared_warehouse() -> Option<OccupancyGrid> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/maps/warehouse.yaml");
@@ -76,6 +81,40 @@ fn bench_astar(c: &mut Criterion) {
                 .map(|p| p.cost_m)
         })
     });
+    group.finish();
+}
+
+/// A* cost per expanded cell over maps of the same character (see the module doc).
+fn bench_plan_scaling(c: &mut Criterion) {
+    use agv_controllers::testing::shelf_map;
+    let mut group = c.benchmark_group("plan");
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(8));
+    for n in [400usize, 1000, 2200] {
+        let grid = shelf_map(n).inflate(0.3).expect("radius is valid");
+        let res = grid.resolution_m();
+        let corner = |k: f64| Pose::new(k * res, k * res, 0.0);
+        let (start, goal) = (corner(15.5), corner(n as f64 - 15.5));
+        let mut planner = Planner::new();
+        let path = planner
+            .plan(&grid, start, goal)
+            .expect("corner-to-corner path exists");
+        eprintln!(
+            "plan/scaling/{n}: {} free cells, {} expanded, {:.1} m path",
+            grid.free_cells(),
+            path.expanded,
+            path.length_m
+        );
+        group.throughput(Throughput::Elements(path.expanded as u64));
+        group.bench_function(format!("scaling/{n}"), |b| {
+            b.iter(|| {
+                planner
+                    .plan(black_box(&grid), black_box(start), black_box(goal))
+                    .map(|p| p.expanded)
+            })
+        });
+    }
     group.finish();
 }
 
@@ -146,7 +185,11 @@ fn bench_smoothing(c: &mut Criterion) {
 /// legs' A* paths; IPOPT has no corridors to compare with), `smooth/on_map/length/N` tours of
 /// about 200, 1000 and 5000 waypoints (10, 50, 250 m) on `../shared/maps/warehouse.yaml`
 /// (legs between seeded free points, smoothed one after the other): the cost per waypoint
-/// should stay flat.
+/// should stay flat. Those tours differ in character (1, 2 and 6 different legs), so
+/// `smooth/on_map/scaling/N` and `smooth/on_map/scaling_shelf/N` smooth, in one call as
+/// `agv smooth --map` does, N / 200 copies of one 200-waypoint loop (N + 1 waypoints,
+/// N = 200, 1000, 5000) in an aisle of the same map: `testing::aisle_loop_corners`, in the
+/// middle of the aisle and beside a shelf column. Throughput is in waypoints.
 fn bench_smoothing_on_map(c: &mut Criterion) {
     use agv_controllers::planning::smoothing::{smooth_on_map, SmoothStatus, SmoothingSettings};
     use agv_controllers::testing::random_pairs;
@@ -214,6 +257,30 @@ fn bench_smoothing_on_map(c: &mut Criterion) {
                 })
             });
         }
+        for (name, near_shelf) in [("scaling", false), ("scaling_shelf", true)] {
+            use agv_controllers::planning::smoothing::smooth_on_map_observed;
+            use agv_controllers::testing::{aisle_loop_corners, loop_tour};
+            let corners = aisle_loop_corners(near_shelf);
+            for n in [200usize, 1000, 5000] {
+                let tour = loop_tour(&grid, &corners, n / 200).expect("the loop plans");
+                let (mut solves, mut sqp) = (0usize, 0usize);
+                let s = smooth_on_map_observed(&tour, &grid, &set, &mut |_, info| {
+                    solves += 1;
+                    sqp += info.sqp_iterations;
+                })
+                .expect("smooths");
+                eprintln!(
+                    "smooth/on_map/{name}/{n}: {} waypoints, {:?}, {} windows kept, {solves} corridor solves ({sqp} SQP iterations)",
+                    tour.len(),
+                    s.status,
+                    s.window_objectives.len()
+                );
+                group.throughput(Throughput::Elements(tour.len() as u64));
+                group.bench_function(format!("{name}/{n}"), |b| {
+                    b.iter(|| smooth_on_map(black_box(&tour), &grid, &set).map(|s| s.states.len()))
+                });
+            }
+        }
     }
     group.finish();
 }
@@ -247,6 +314,7 @@ fn bench_hierarchy(c: &mut Criterion) {
 criterion_group!(
     benches,
     bench_astar,
+    bench_plan_scaling,
     bench_inflate,
     bench_velocity,
     bench_smoothing,

@@ -1,10 +1,12 @@
 //! Test fixtures, behind the `testing` feature (the workspace's tests, benchmarks and
 //! examples enable it; a vehicle build does not see them): the anchors' tracking problem
-//! ([`TrackingFixture`]) and seeded start-goal pairs on a map ([`random_pairs`]).
+//! ([`TrackingFixture`]), seeded start-goal pairs on a map ([`random_pairs`]), and inputs
+//! that grow without changing character for the scaling benchmarks ([`shelf_map`],
+//! [`aisle_loop_corners`], [`loop_tour`]).
 
 use crate::geometry::Pose;
-use crate::planning::astar::largest_component;
-use crate::planning::map::InflatedGrid;
+use crate::planning::astar::{largest_component, PlanError, Planner};
+use crate::planning::map::{InflatedGrid, OccupancyGrid};
 use agv_runtime::nmpc::unicycle_step;
 
 /// The anchors' tracking problem (../shared/anchors/common.py) at any horizon: a circular-arc
@@ -238,4 +240,120 @@ pub fn random_pairs(
         out.push((start, goal));
     }
     out
+}
+
+/// Side of one tile of [`shelf_map`] (cells).
+pub const SHELF_TILE_CELLS: usize = 100;
+
+/// A synthetic warehouse floor of `side x side` cells at 0.03 m, origin (0, 0): 3 m x 3 m
+/// tiles ([`SHELF_TILE_CELLS`]) each holding one 2.1 m x 1.2 m shelf (70 x 40 cells) at its
+/// centre, so a larger map has more shelves of the same kind and aisles of the same widths
+/// (0.9 m between shelves end to end, 1.8 m between rows; 0.3 m and 1.2 m after an inflation
+/// by 0.3 m). A* from corner to corner expands about half of its free cells at every size.
+///
+/// # Panics
+/// If `side` is 0.
+pub fn shelf_map(side: usize) -> OccupancyGrid {
+    let t = SHELF_TILE_CELLS;
+    let (sw, sh) = (70, 40);
+    let (c0, r0) = ((t - sw) / 2, (t - sh) / 2);
+    let mut data = vec![OccupancyGrid::FREE; side * side];
+    for r in 0..side {
+        for c in 0..side {
+            let (tr, tc) = (r % t, c % t);
+            if (c0..c0 + sw).contains(&tc) && (r0..r0 + sh).contains(&tr) {
+                data[r * side + c] = OccupancyGrid::OCCUPIED;
+            }
+        }
+    }
+    OccupancyGrid::new(side, side, 0.03, Pose::default(), data).expect("side >= 1")
+}
+
+/// Corners of a closed octagonal loop of 200 waypoints (as [`loop_tour`] plans it) in the
+/// aisle of `../shared/maps/warehouse.yaml` between the shelf columns at x = -7.6 m and
+/// -3.3 m (their edges after an inflation by 0.3 m): 1.5 m x 2.1 m, straight edges of 30 and
+/// 50 cells joined by 10-cell diagonals (eight 45-degree turns). The first corner is the middle
+/// of the south edge, so that every copy of the loop starts and ends on a straight heading
+/// east. `near_shelf`: the east edge runs 0.15 m from the inflated shelf column (its corridors
+/// narrowed by it); else the loop sits in the middle of the aisle, 1.4 m from either side.
+pub fn aisle_loop_corners(near_shelf: bool) -> Vec<Pose> {
+    let x0 = if near_shelf { -4.945 } else { -6.205 };
+    let (x1, y0, y1, d) = (x0 + 1.5, -13.015, -10.915, 0.3);
+    [
+        [x0 + 0.75, y0],
+        [x1 - d, y0],
+        [x1, y0 + d],
+        [x1, y1 - d],
+        [x1 - d, y1],
+        [x0 + d, y1],
+        [x0, y1 - d],
+        [x0, y0 + d],
+        [x0 + d, y0],
+    ]
+    .iter()
+    .map(|&[x, y]| Pose::new(x, y, 0.0))
+    .collect()
+}
+
+/// The closed tour through `corners` (A* legs from each corner to the next and from the last
+/// back to the first, each leg's last point dropped as the next leg starts there), repeated
+/// `copies` times and closed by the first point: `copies` times the loop's waypoints, plus
+/// one.
+///
+/// # Errors
+/// The first leg's [`PlanError`].
+///
+/// # Panics
+/// If `corners` is empty.
+pub fn loop_tour(
+    grid: &InflatedGrid,
+    corners: &[Pose],
+    copies: usize,
+) -> Result<Vec<[f64; 2]>, PlanError> {
+    let mut planner = Planner::new();
+    let mut one = Vec::new();
+    for (i, a) in corners.iter().enumerate() {
+        let b = corners[(i + 1) % corners.len()];
+        let leg = planner.plan(grid, *a, b)?;
+        one.extend_from_slice(&leg.points[..leg.points.len() - 1]);
+    }
+    let mut tour: Vec<[f64; 2]> = one
+        .iter()
+        .cycle()
+        .take(copies * one.len())
+        .copied()
+        .collect();
+    tour.push(corners[0].xy());
+    Ok(tour)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every size of the shelf floor has the same tile (a shelf cell at the same place in each)
+    /// and keeps the corners A* plans between free; a tour is `copies` loops plus its end.
+    #[test]
+    fn shelf_map_tiles_and_loop_tour_repeats() {
+        let (small, large) = (shelf_map(200), shelf_map(400));
+        for m in [&small, &large] {
+            let n = m.width() / SHELF_TILE_CELLS;
+            let shelves = m
+                .data()
+                .iter()
+                .filter(|&&v| v == OccupancyGrid::OCCUPIED)
+                .count();
+            assert_eq!(shelves, n * n * 70 * 40);
+        }
+        let g = large.inflate(0.3).unwrap();
+        let corner = |k: f64| Pose::new(k * 0.03, k * 0.03, 0.0);
+        assert!(g.is_free_at(15.5 * 0.03, 15.5 * 0.03));
+        assert!(g.is_free_at(384.5 * 0.03, 384.5 * 0.03));
+        let corners = [corner(15.5), corner(384.5)];
+        let one = loop_tour(&g, &corners, 1).unwrap();
+        let three = loop_tour(&g, &corners, 3).unwrap();
+        assert_eq!(three.len(), 3 * (one.len() - 1) + 1);
+        assert_eq!(three[..one.len() - 1], one[..one.len() - 1]);
+        assert_eq!(three.last(), one.last());
+    }
 }

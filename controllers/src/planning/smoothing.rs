@@ -256,7 +256,9 @@ const WINDOW_SLOWDOWNS: [f64; 4] = [1.0, 0.75, 0.5, 0.35];
 /// hk, on)` bounds the predicted states of the window at waypoint `k` (or lifts the bounds;
 /// the solver must then take state rows); with `retry_slower` a window whose QP is
 /// infeasible is solved again, linearised about its corridor-free solution, at the time
-/// scales of [`WINDOW_SLOWDOWNS`]. `after_window` sees every solve with corridors.
+/// scales of [`WINDOW_SLOWDOWNS`]. `after_window` sees every solve with corridors. With
+/// `stop_unconverged` the run ends, returning `None`, at the first window that does not end
+/// [`SolveStatus::Solved`].
 fn run_windows<S: LtvQp<3, 2, Real = f64>>(
     nmpc: &mut Nmpc<S>,
     refs_all: &[[f64; 3]],
@@ -264,9 +266,10 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
     settings: &SmoothingSettings,
     warm_start: bool,
     retry_slower: bool,
+    stop_unconverged: bool,
     mut set_corridor: impl FnMut(&mut Nmpc<S>, usize, usize, bool) -> Result<(), SetupError>,
     mut after_window: impl FnMut(&Nmpc<S>, &NmpcInfo),
-) -> Result<SmoothedPath, SmoothingError> {
+) -> Result<Option<SmoothedPath>, SmoothingError> {
     let n = refs_all.len();
     let hu = settings.update_horizon;
     let mut states = vec![refs_all[0]];
@@ -338,6 +341,9 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
             u_win.copy_from_slice(&u_ref);
         }
         all_ok &= info.status == SolveStatus::Solved;
+        if stop_unconverged && !all_ok {
+            return Ok(None);
+        }
         objectives.push(info.objective);
         sqp.push(info.sqp_iterations);
         qpit.push(info.qp_iterations);
@@ -355,7 +361,7 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
         z = *states.last().expect("non-empty");
         k += keep;
     }
-    Ok(SmoothedPath {
+    Ok(Some(SmoothedPath {
         states,
         inputs,
         window_objectives: objectives,
@@ -366,7 +372,7 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
         } else {
             SmoothStatus::SmoothedWithUnconvergedWindows
         },
-    })
+    }))
 }
 
 /// Algorithm 1 without a map, every window solved to convergence by exact-Hessian SQP on
@@ -404,15 +410,22 @@ pub fn smooth_free(
         settings,
         settings.warm_start,
         false,
+        false,
         |_, _, _, _| Ok(()),
         |_, _| {},
     )
+    .map(|s| s.expect("runs to the end"))
 }
 
 /// Algorithm 1 with corridor constraints from the inflated grid (the dual active set with 4
 /// state rows per stage), followed by a dense collision check of the result. Where a waypoint has no free
 /// corridor or the smoothed path still collides, the original path is returned with
 /// [`SmoothStatus::OriginalKept`].
+///
+/// The whole path is smoothed at `v_c`, else (some window did not converge) at 0.75 `v_c`, else
+/// at 0.5 `v_c`; the first attempt whose every window converged is returned, else the first
+/// collision-free one. An attempt stops at its first unconverged window, and runs again to
+/// its end only when no attempt converged everywhere.
 ///
 /// # Errors
 /// [`SmoothingError`] for a bad path or settings.
@@ -425,7 +438,7 @@ pub fn smooth_on_map(
 }
 
 /// [`smooth_on_map`], calling `observe` after every solve of a corridor window (the first and
-/// any retry) with its solver (holding the QP of the last SQP iteration:
+/// any retry, in every attempt that ran it) with its solver (holding the QP of the last SQP iteration:
 /// [`agv_runtime::solver::QpSolver::dense_qp`] exports it) and what the NMPC reported: for
 /// tests and the solvers' benchmarks.
 ///
@@ -443,39 +456,49 @@ pub fn smooth_on_map_observed(
     // keeps up. The geometry is what is kept: the velocity planner times the path afresh.
     // The first attempt whose every window converged is taken; else the first collision-free
     // one; else the original path.
-    let mut fallback: Option<SmoothedPath> = None;
-    for f in [1.0, 0.75, 0.5] {
-        let s = smooth_on_map_at(
-            path,
-            grid,
-            &SmoothingSettings {
-                v_c: settings.v_c * f,
-                ..*settings
-            },
-            observe,
-        )?;
-        if s.status == SmoothStatus::Smoothed {
-            return Ok(s);
-        }
-        let better = match &fallback {
-            None => true,
-            Some(b) => {
-                b.status == SmoothStatus::OriginalKept && s.status != SmoothStatus::OriginalKept
-            }
+    const SLOWER: [f64; 3] = [1.0, 0.75, 0.5];
+    let mut at = |f: f64, stop_unconverged: bool| {
+        let set = SmoothingSettings {
+            v_c: settings.v_c * f,
+            ..*settings
         };
-        if better {
-            fallback = Some(s);
+        smooth_on_map_at(path, grid, &set, observe, stop_unconverged)
+    };
+    // An attempt stops at its first unconverged window: it can no longer be taken as it is,
+    // and on a long path the rest of it would cost as much as the slower attempt that is
+    // taken (one window anywhere used to double the cost of the whole path). `None`: stopped.
+    let mut ended: [Option<SmoothedPath>; 3] = [None, None, None];
+    for (e, &f) in ended.iter_mut().zip(&SLOWER) {
+        match at(f, true)? {
+            Some(s) if s.status == SmoothStatus::Smoothed => return Ok(s),
+            s => *e = s,
         }
     }
-    Ok(fallback.expect("three attempts"))
+    // No attempt converged in every window: the stopped ones run to their end (the same
+    // deterministic solves), in order, until one is collision-free.
+    let mut first = None;
+    for (e, &f) in ended.into_iter().zip(&SLOWER) {
+        let s = match e {
+            Some(s) => s,
+            None => at(f, false)?.expect("runs to the end"),
+        };
+        if s.status != SmoothStatus::OriginalKept {
+            return Ok(s);
+        }
+        first.get_or_insert(s);
+    }
+    Ok(first.expect("three attempts"))
 }
 
+/// One attempt of [`smooth_on_map_observed`] at `settings.v_c`; `None` when
+/// `stop_unconverged` stopped it at an unconverged window.
 fn smooth_on_map_at(
     path: &[[f64; 2]],
     grid: &InflatedGrid,
     settings: &SmoothingSettings,
     observe: &mut dyn FnMut(&UnicycleCorridorDual20, &NmpcInfo),
-) -> Result<SmoothedPath, SmoothingError> {
+    stop_unconverged: bool,
+) -> Result<Option<SmoothedPath>, SmoothingError> {
     let (refs, dt) = path_reference(path, settings.v_c)?;
     let original = || SmoothedPath {
         states: refs.clone(),
@@ -493,7 +516,7 @@ fn smooth_on_map_at(
                 if std::env::var_os("AGV_DEBUG_SMOOTH").is_some() {
                     eprintln!("no corridor at ({}, {})", r[0], r[1]);
                 }
-                return Ok(original());
+                return Ok(Some(original()));
             }
         }
     }
@@ -529,6 +552,7 @@ fn smooth_on_map_at(
         settings,
         true,
         true,
+        stop_unconverged,
         |nm, k, hk, on| {
             for (i, b) in bounds.iter_mut().enumerate() {
                 *b = if i < hk && on {
@@ -542,6 +566,9 @@ fn smooth_on_map_at(
         },
         |nm, info| observe(nm.qp(), info),
     )?;
+    let Some(out) = out else {
+        return Ok(None);
+    };
     let xy: Vec<[f64; 2]> = out.states.iter().map(|s| [s[0], s[1]]).collect();
     let check = grid.check_polyline(&xy);
     if !check.is_collision_free() {
@@ -562,14 +589,16 @@ fn smooth_on_map_at(
                 check.first_collision, out.status
             );
         }
-        return Ok(original());
+        return Ok(Some(original()));
     }
-    Ok(out)
+    Ok(Some(out))
 }
 
 /// Largest distance from any point of `path` to the polyline `poly` (m). Exact, in about
-/// `O((n + m) k)` for `n` points, `m` segments and `k` segments near each point (it was the
-/// `O(n m)` double loop, minutes at 100 000 waypoints).
+/// `O((n + m) k)` for `n` points, `m` segments and `k` distinct segments near each point (it
+/// was the `O(n m)` double loop, minutes at 100 000 waypoints). A segment that repeats an
+/// earlier one exactly (a tour driving the same loop again) is searched once: it is at the
+/// same distance.
 pub fn max_deviation(path: &[[f64; 2]], poly: &[[f64; 2]]) -> f64 {
     match poly {
         [] => return 0.0,
@@ -583,22 +612,29 @@ pub fn max_deviation(path: &[[f64; 2]], poly: &[[f64; 2]]) -> f64 {
     }
     // The segments in a uniform grid of cells (each segment in every cell its bounding box
     // covers); a point searches rings of cells outwards until the nearest segment found is
-    // closer than any unsearched cell can be. Near-linear in the sizes, exact.
+    // closer than any unsearched cell can be. Near-linear in the sizes, exact. Exact repeats
+    // are left out: k copies of a loop would put k copies of each segment in every cell.
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     let mut total = 0.0;
-    for s in poly.windows(2) {
+    let mut seen = std::collections::HashSet::with_capacity(poly.len());
+    let mut distinct: Vec<u32> = Vec::with_capacity(poly.len() - 1);
+    for (n, s) in poly.windows(2).enumerate() {
         for q in s {
             for k in 0..2 {
                 lo[k] = lo[k].min(q[k]);
                 hi[k] = hi[k].max(q[k]);
             }
         }
-        total += (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
+        let bits = [s[0][0], s[0][1], s[1][0], s[1][1]].map(f64::to_bits);
+        if seen.insert(bits) {
+            distinct.push(n as u32);
+            total += (s[1][0] - s[0][0]).hypot(s[1][1] - s[0][1]);
+        }
     }
     if !(lo[0].is_finite() && lo[1].is_finite() && hi[0].is_finite() && hi[1].is_finite()) {
         return f64::NAN;
     }
-    let segments = poly.len() - 1;
+    let segments = distinct.len();
     let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
     // About two segments' length per cell, and at most ~4 segments' worth of cells per side.
     let cell = (2.0 * total / segments as f64)
@@ -610,7 +646,8 @@ pub fn max_deviation(path: &[[f64; 2]], poly: &[[f64; 2]]) -> f64 {
     ];
     let index = |x: f64, k: usize| (((x - lo[k]) / cell).max(0.0) as usize).min(dims[k] - 1);
     let mut cells: Vec<Vec<u32>> = vec![Vec::new(); dims[0] * dims[1]];
-    for (n, s) in poly.windows(2).enumerate() {
+    for &n in &distinct {
+        let s = [poly[n as usize], poly[n as usize + 1]];
         let (x0, x1) = (
             index(s[0][0].min(s[1][0]), 0),
             index(s[0][0].max(s[1][0]), 0),
@@ -621,7 +658,7 @@ pub fn max_deviation(path: &[[f64; 2]], poly: &[[f64; 2]]) -> f64 {
         );
         for y in y0..=y1 {
             for x in x0..=x1 {
-                cells[y * dims[0] + x].push(n as u32);
+                cells[y * dims[0] + x].push(n);
             }
         }
     }
@@ -739,6 +776,24 @@ mod tests {
                 "case {case}: {fast} vs {slow}"
             );
         }
+        // A loop driven again and again (exact repeats of its segments, searched once).
+        let lap: Vec<[f64; 2]> = (0..40)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / 40.0;
+                [a.cos(), 0.5 * a.sin()]
+            })
+            .collect();
+        let tour: Vec<[f64; 2]> = lap
+            .iter()
+            .cycle()
+            .take(5 * lap.len() + 1)
+            .copied()
+            .collect();
+        let path: Vec<[f64; 2]> = tour
+            .iter()
+            .map(|p| [p[0] + 0.1 * rnd(), p[1] + 0.1 * rnd()])
+            .collect();
+        assert_eq!(max_deviation(&path, &tour), brute(&path, &tour));
         assert_eq!(max_deviation(&[[3.0, 4.0]], &[[0.0, 0.0]]), 5.0);
         assert_eq!(max_deviation(&[[3.0, 4.0]], &[]), 0.0);
     }

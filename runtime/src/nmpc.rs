@@ -517,15 +517,18 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
                     .fold(R::<S>::ZERO, |m, (u, s)| m.max((*s - *u).abs()));
             info.step = full;
             if settings.mode == NmpcMode::RealTimeIteration || !settings.line_search {
-                if !qp_ok {
+                // The real-time iteration's one step: a capped QP's iterate that costs more
+                // than the start is dropped for the start (in the input set), the better
+                // answer of this budget. (Full SQP steps without a line search are kept: their
+                // cost may rise where state rows are restored.)
+                let guard = !qp_ok && settings.mode == NmpcMode::RealTimeIteration;
+                if guard {
                     v.u_cand.copy_from_slice(v.u);
                 }
                 v.u.copy_from_slice(qp.solution_flat());
                 rollout_into(z0, v.u, dt, v.z);
                 j_cur = cost_of(qp, h, v.z, v.u, refs, u_ref, u_prev);
-                if !qp_ok && !(j_cur <= j_before) {
-                    // A capped QP's iterate that costs more than the start: the start (in
-                    // the input set) is the better answer of this budget.
+                if guard && !(j_cur <= j_before) {
                     v.u.copy_from_slice(v.u_cand);
                     rollout_into(z0, v.u, dt, v.z);
                     j_cur = j_before;

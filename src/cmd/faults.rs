@@ -143,10 +143,6 @@ struct Row {
     report: FaultRunReport,
 }
 
-fn fault_text(f: &Fault) -> String {
-    f.text()
-}
-
 /// Runs `agv faults`.
 ///
 /// # Errors
@@ -282,7 +278,7 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
         format!(
             "{},\"{}\",{},{},{},{},{},{},{},{:.6},{:.4},{:.4},{:.4},{},{:.1},{}",
             r.label,
-            fault_text(&r.fault),
+            r.fault.text(),
             r.load,
             r.seed,
             p.outcome.as_str(),
@@ -340,10 +336,8 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
         writeln!(md, "| {} |", header.replace(',', " | "))?;
         writeln!(md, "|{}", "---|".repeat(header.split(',').count()))?;
         for r in rows {
-            let cells = line(r).replacen(&format!("\"{}\"", fault_text(&r.fault)), "FAULT", 1);
-            let cells = cells
-                .replace(',', " | ")
-                .replace("FAULT", &fault_text(&r.fault));
+            let cells = line(r).replacen(&format!("\"{}\"", r.fault.text()), "FAULT", 1);
+            let cells = cells.replace(',', " | ").replace("FAULT", &r.fault.text());
             writeln!(md, "| {cells} |")?;
         }
         Ok(())
@@ -353,7 +347,7 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
         .map(|r| {
             let mut row = json!({
                 "kind": r.label,
-                "fault": fault_text(&r.fault),
+                "fault": r.fault.text(),
                 "load": r.load,
                 "seed": r.seed,
             });

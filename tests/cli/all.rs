@@ -50,7 +50,7 @@ fn png_size(p: &Path) -> (u32, u32) {
 
 #[test]
 fn help_of_every_subcommand_has_examples() {
-    for sub in [
+    const SUBCOMMANDS: [&str; 9] = [
         "plan",
         "smooth",
         "simulate",
@@ -58,22 +58,15 @@ fn help_of_every_subcommand_has_examples() {
         "nmpc",
         "qp",
         "sweep",
+        "faults",
         "tune-baselines",
-    ] {
+    ];
+    for sub in SUBCOMMANDS {
         let out = ok(&[sub, "--help"]);
         assert!(out.contains("Example"), "{sub} --help: {out}");
     }
     let out = ok(&["--help"]);
-    for sub in [
-        "plan",
-        "smooth",
-        "simulate",
-        "dynamics",
-        "nmpc",
-        "qp",
-        "sweep",
-        "tune-baselines",
-    ] {
+    for sub in SUBCOMMANDS {
         assert!(out.contains(sub), "agv --help lacks {sub}");
     }
 }

@@ -357,17 +357,22 @@ impl Supervisor {
         };
     }
 
+    /// Records a transition of this step (a step holds at most two).
+    fn record(&mut self, t: f64, to: SupervisorState, reason: StopReason) {
+        if self.n_transitions < self.transitions.len() {
+            self.transitions[self.n_transitions] = Transition {
+                t,
+                from: self.state,
+                to,
+                reason,
+            };
+            self.n_transitions += 1;
+        }
+    }
+
     fn go(&mut self, t: f64, to: SupervisorState, reason: StopReason) {
         if to != self.state {
-            if self.n_transitions < self.transitions.len() {
-                self.transitions[self.n_transitions] = Transition {
-                    t,
-                    from: self.state,
-                    to,
-                    reason,
-                };
-                self.n_transitions += 1;
-            }
+            self.record(t, to, reason);
             self.state = to;
         }
         if reason != StopReason::Cleared {
@@ -481,14 +486,8 @@ impl Supervisor {
             let was = self.state;
             self.go(t, SupervisorState::Stopping, StopReason::MotorFault);
             // Already stopping: the new reason is still a row of events.csv.
-            if was == SupervisorState::Stopping && self.n_transitions < self.transitions.len() {
-                self.transitions[self.n_transitions] = Transition {
-                    t,
-                    from: SupervisorState::Stopping,
-                    to: SupervisorState::Stopping,
-                    reason: StopReason::MotorFault,
-                };
-                self.n_transitions += 1;
+            if was == SupervisorState::Stopping {
+                self.record(t, SupervisorState::Stopping, StopReason::MotorFault);
             }
         }
     }

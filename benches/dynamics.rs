@@ -7,8 +7,8 @@ use std::hint::black_box;
 
 use agv_controllers::control::pid::{PidSettings, VelocityPid};
 use agv_runtime::observer::{ResoController, ResoSettings};
-use agv_runtime::plant::{Disturbance, Plant, PlantSettings, VehicleState};
 use agv_runtime::vehicle::WheelInput;
+use agv_sim::plant::{Disturbance, Plant, PlantSettings, VehicleState};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 fn reso(c: &mut Criterion) {
@@ -77,7 +77,7 @@ fn tick(c: &mut Criterion) {
         HierarchyController, HierarchyControllerSettings, PoseMeasurement, HIGH_TICK_S,
     };
     use agv_controllers::control::supervisor::SupervisorSettings;
-    use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
+    use agv_experiments::table1::{plan_paper, ScenarioSettings};
     let plan = plan_paper(&ScenarioSettings::default()).expect("the paper's task plans");
     let tr = plan.mpc_reference;
     let ticks = (tr.duration() / HIGH_TICK_S) as usize;

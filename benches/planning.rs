@@ -7,7 +7,7 @@
 //!   so, and `astar/paper_map` below stands in.
 //! * `astar/paper_map`: A to B of the paper's scenario on the built-in warehouse (400 x 240).
 //! * `plan/scaling/N`: A* from corner to corner of the synthetic shelf floor
-//!   `agv_controllers::testing::shelf_map(N)` (N x N cells at 0.03 m, 3 m tiles with one shelf
+//!   `agv_experiments::testing::shelf_map(N)` (N x N cells at 0.03 m, 3 m tiles with one shelf
 //!   each, inflated by 0.3 m) for N = 400, 1000, 2200: 30x the area, 27x the cells expanded,
 //!   the same aisles and shelves at every size. Throughput is in expanded cells, so criterion's
 //!   `thrpt` is the cost per expanded cell (the flatness test).
@@ -86,7 +86,7 @@ fn bench_astar(c: &mut Criterion) {
 
 /// A* cost per expanded cell over maps of the same character (see the module doc).
 fn bench_plan_scaling(c: &mut Criterion) {
-    use agv_controllers::testing::shelf_map;
+    use agv_experiments::testing::shelf_map;
     let mut group = c.benchmark_group("plan");
     group
         .sample_size(20)
@@ -192,7 +192,7 @@ fn bench_smoothing(c: &mut Criterion) {
 /// middle of the aisle and beside a shelf column. Throughput is in waypoints.
 fn bench_smoothing_on_map(c: &mut Criterion) {
     use agv_controllers::planning::smoothing::{smooth_on_map, SmoothStatus, SmoothingSettings};
-    use agv_controllers::testing::random_pairs;
+    use agv_experiments::testing::random_pairs;
     let set = SmoothingSettings::default();
     let mut group = c.benchmark_group("smooth/on_map");
     group.sample_size(10);
@@ -259,7 +259,7 @@ fn bench_smoothing_on_map(c: &mut Criterion) {
         }
         for (name, near_shelf) in [("scaling", false), ("scaling_shelf", true)] {
             use agv_controllers::planning::smoothing::smooth_on_map_observed;
-            use agv_controllers::testing::{aisle_loop_corners, loop_tour};
+            use agv_experiments::testing::{aisle_loop_corners, loop_tour};
             let corners = aisle_loop_corners(near_shelf);
             for n in [200usize, 1000, 5000] {
                 let tour = loop_tour(&grid, &corners, n / 200).expect("the loop plans");
@@ -289,9 +289,9 @@ fn bench_smoothing_on_map(c: &mut Criterion) {
 /// RK4 steps, along the paper scenario (restarted at the end of the reference).
 fn bench_hierarchy(c: &mut Criterion) {
     use agv_controllers::control::hierarchy::HIGH_TICK_S;
-    use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
-    use agv_controllers::sim::hierarchy::{Hierarchy, HierarchySettings};
-    use agv_controllers::sim::load::Load;
+    use agv_experiments::table1::{plan_paper, ScenarioSettings};
+    use agv_sim::hierarchy::{Hierarchy, HierarchySettings};
+    use agv_sim::load::Load;
     let plan =
         plan_paper(&ScenarioSettings::plain().lag_aware()).expect("the paper scenario plans");
     let settings = HierarchySettings::with(Load::Payload { mass_kg: 0.0 }, 1);

@@ -1,5 +1,5 @@
 //! Engine benchmarks on the anchors' tracking QP (`../shared/anchors/common.py`, condensed at
-//! H = 10, 20, 40, 80 by `agv_controllers::testing::tracking_qp`; at H = 20 it is
+//! H = 10, 20, 40, 80 by `agv_experiments::testing::tracking_qp`; at H = 20 it is
 //! `qp_data.json`'s QP), without and with 4 corridor rows per predicted state (`_corridor`):
 //!
 //! * `qp/dual_cold/H*`: the dual active set from an empty working set, the factor of P cached
@@ -25,7 +25,7 @@
 use agv_controllers::solvers::{
     paper_input_set, realtime_admm_settings, realtime_dual_settings, realtime_fista_settings,
 };
-use agv_controllers::testing::{tracking_qp, tracking_sequence, TrackingFixture};
+use agv_experiments::testing::{tracking_qp, tracking_sequence, TrackingFixture};
 use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings, NmpcStart};
 use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Start, Status};
 use agv_runtime::solver::{

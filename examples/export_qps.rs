@@ -14,7 +14,7 @@
 use agv_controllers::planning::astar;
 use agv_controllers::planning::smoothing::{smooth_on_map_observed, SmoothingSettings};
 use agv_controllers::planning::warehouse::{paper_map, paper_poses, PAPER_INFLATION_M};
-use agv_controllers::testing::{tracking_qp, tracking_sequence};
+use agv_experiments::testing::{tracking_qp, tracking_sequence};
 use agv_runtime::solver::{DenseQp, SolveStatus};
 use serde_json::{json, Value};
 use std::path::PathBuf;

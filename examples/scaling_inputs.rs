@@ -11,7 +11,7 @@
 //! `cargo run --release --example scaling_inputs -- OUT_DIR` (default `/tmp/agv-scaling`).
 
 use agv_controllers::planning::map::OccupancyGrid;
-use agv_controllers::testing::{aisle_loop_corners, loop_tour, shelf_map};
+use agv_experiments::testing::{aisle_loop_corners, loop_tour, shelf_map};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 

@@ -3,8 +3,8 @@
 
 use agv_controllers::control::pid::{PidSettings, VelocityPid};
 use agv_runtime::observer::{ResoController, ResoSettings};
-use agv_runtime::plant::{NoiseSettings, Plant, PlantSettings};
 use agv_runtime::vehicle::WheelInput;
+use agv_sim::plant::{NoiseSettings, Plant, PlantSettings};
 
 #[path = "common/counting.rs"]
 mod counting;

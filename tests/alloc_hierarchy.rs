@@ -7,11 +7,11 @@ use agv_controllers::control::hierarchy::{
     CommandStatus, HierarchyController, HierarchyControllerSettings, PoseMeasurement,
     VelocityMeasurement, HIGH_TICK_S, LOW_TICKS,
 };
-use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
-use agv_controllers::sim::faults::Fault;
-use agv_controllers::sim::hierarchy::{Hierarchy, HierarchySettings};
-use agv_controllers::sim::load::Load;
+use agv_experiments::table1::{plan_paper, ScenarioSettings};
 use agv_runtime::nmpc::unicycle_step;
+use agv_sim::faults::Fault;
+use agv_sim::hierarchy::{Hierarchy, HierarchySettings};
+use agv_sim::load::Load;
 
 #[path = "common/counting.rs"]
 mod counting;

@@ -7,10 +7,10 @@ use agv_controllers::control::pose_filter::PoseFilter;
 use agv_controllers::control::tracker::Tracker;
 use agv_controllers::control::tracking::{StepTiming, TrackingMpc, TrackingSettings};
 use agv_controllers::planning::velocity::{self, VelocitySettings};
-use agv_controllers::sim::kinematic::SimSettings;
-use agv_controllers::sim::noise::LocalisationNoise;
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::nmpc::unicycle_step;
+use agv_sim::kinematic::SimSettings;
+use agv_sim::noise::LocalisationNoise;
 
 #[path = "common/counting.rs"]
 mod counting;

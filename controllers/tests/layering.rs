@@ -1,7 +1,7 @@
-//! The dependency direction of `controllers/src`, checked on the code's path tokens:
-//! `geometry` and `solvers` name nothing above them, `planning/` names neither `control/` nor
-//! the simulator, the experiments or the plant, and `control/` names neither the simulator,
-//! the experiments nor the plant (`agv_runtime::plant`).
+//! The dependency direction inside `controllers/src`, checked on the code's path tokens:
+//! `geometry` and `solvers` name nothing above them and `planning/` does not name `control/`.
+//! The rest of the direction is the crates' own: the simulator and the plant (`agv-sim`) and
+//! the experiments (`agv-experiments`) depend on this crate, so nothing here can name them.
 //!
 //! Every source file is lexed (comments, strings and character literals dropped, so words in
 //! them count for nothing), `use` trees are expanded (`use crate::{sim, planning::map}` names
@@ -307,26 +307,17 @@ fn module_of(src: &Path, file: &Path) -> Vec<String> {
     m
 }
 
-/// The layers bottom to top: each may name only those below it (and `agv_runtime` but its
-/// plant). The checked ones are the layers a vehicle runs, `geometry` to `control`.
-const LAYERS: [&str; 6] = [
-    "geometry",
-    "solvers",
-    "planning",
-    "control",
-    "sim",
-    "experiments",
-];
-const CHECKED: usize = 4;
+/// The layers bottom to top: each may name only those below it (and `agv_runtime`).
+const LAYERS: [&str; 4] = ["geometry", "solvers", "planning", "control"];
 
-/// The path prefixes layer `i` must not name: every layer above it, globs that would hide
-/// them, and the plant.
+/// The path prefixes layer `i` must not name: every layer above it, and globs that would
+/// hide them.
 fn banned(i: usize) -> Vec<String> {
     let mut b: Vec<String> = LAYERS[i + 1..]
         .iter()
         .map(|l| format!("crate::{l}"))
         .collect();
-    b.extend(["crate::*", "agv_runtime::plant", "agv_runtime::*"].map(String::from));
+    b.extend(["crate::*", "agv_runtime::*"].map(String::from));
     b
 }
 
@@ -365,11 +356,12 @@ fn the_scanner_sees_paths_not_words() {
         ]
     );
     assert_eq!(paths[3].1, 4, "line of the super:: path");
-    let control = banned(3);
-    assert!(forbidden("crate::sim", &control));
-    assert!(!forbidden("crate::simulation", &control));
-    assert!(!forbidden("crate::planning::map::Cell", &control));
-    assert!(forbidden("crate::control::tracker", &banned(2)));
+    let planning = banned(2);
+    assert!(forbidden("crate::control", &planning));
+    assert!(forbidden("crate::control::tracker", &planning));
+    assert!(!forbidden("crate::controller", &planning));
+    assert!(!forbidden("crate::planning::map::Cell", &planning));
+    assert!(forbidden("crate::planning::map", &banned(1)));
 }
 
 #[test]
@@ -377,7 +369,7 @@ fn dependencies_point_one_way() {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut offences = Vec::new();
     let mut checked = 0;
-    for (i, layer) in LAYERS[..CHECKED].iter().enumerate() {
+    for (i, layer) in LAYERS.iter().enumerate() {
         let banned = banned(i);
         let mut list = Vec::new();
         let dir = src.join(layer);

@@ -1,7 +1,8 @@
 //! # agv-runtime
 //!
-//! The run-time half of the agv controller stack: what runs on the vehicle (the condensed MPC
-//! solvers, the NMPC driver, the RESO low level) and the simulated plant they are proved on.
+//! The engine of the agv controller stack: the condensed MPC solvers, the NMPC driver, the
+//! RESO low level and the vehicle's types. The simulated plant they are proved on lives in
+//! `agv-sim`, which depends on this crate.
 //!
 //! The solvers' problem, for `x_{i+1} = A_i x_i + B_i u_i + c_i` and the stacked inputs
 //! `U = (u_0, ..., u_{H-1})`:
@@ -24,12 +25,10 @@
 //! | [`setting`] | the one shape of a bad setting ([`setting::BadSetting`]) | yes |
 //! | [`clock`] | clocks for time caps without `std` | yes |
 //! | [`vehicle`] | the vehicle's parameters, payload, actuation and wheel inputs: the types a controller names | yes |
-//! | [`plant`] | the simulated vehicle of `eq1`: payload, disturbances, wheel limits, DC motors, RK4, measurement noise | no |
 //!
 //! ## From the paper's equations to the code
 //! | label (paper source) | what | where |
 //! |---|---|---|
-//! | `eq1` | the vehicle's dynamics with payload and disturbances | [`plant`] |
 //! | `eq2`, `eq3` | a first-order channel and its total uncertainty | [`observer::ResoChannel`] |
 //! | `eq4`, `eq5` | the RESO and its estimate | [`observer::ResoChannel`] |
 //! | `eq6`, `eq7` | the control law with `sat_eps` | [`observer::ResoChannel`], [`observer::sat_eps`] |
@@ -47,8 +46,6 @@ pub mod clock;
 pub mod limits;
 pub mod nmpc;
 pub mod observer;
-#[cfg(feature = "std")]
-pub mod plant;
 pub mod real;
 pub mod setting;
 pub mod solver;

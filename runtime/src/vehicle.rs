@@ -2,7 +2,7 @@
 //! wheel motors' [`MotorParams`]), what it carries ([`Payload`]), what its wheel inputs are
 //! ([`Actuation`]) and the wheel inputs themselves ([`WheelInput`]). `no_std`, no allocation:
 //! the controller that runs on the vehicle needs nothing more, and the simulated plant
-//! ([`crate::plant`], `std` only) is built from the same types.
+//! (`agv_sim::plant`) is built from the same types.
 //!
 //! The differential drive of `eq1`: wheel radius `r_w`, half track `l_w`, wheel speeds
 //! `v_L = v - l_w omega`, `v_R = v + l_w omega` (`equ:constraint`) with `|v_L|, |v_R| <= v_max`

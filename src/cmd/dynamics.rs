@@ -12,19 +12,17 @@
 use super::output::say;
 use super::CliError;
 use agv_controllers::control::pid::PidGains;
-use agv_controllers::experiments::command_profile::CommandProfile;
-use agv_controllers::experiments::harness::write_trace_csv;
-use agv_controllers::experiments::pid_tuning::{
+use agv_experiments::command_profile::CommandProfile;
+use agv_experiments::harness::write_trace_csv;
+use agv_experiments::pid_tuning::{
     pid_step_on_integrator, pid_step_on_vehicle, Channel, StepMetrics, TunedPid,
 };
-use agv_controllers::experiments::reso_vs_pid::{
+use agv_experiments::reso_vs_pid::{
     run_case_traced, run_case_with_pid, tune_vehicle_pid, Case, CaseReport, ExperimentSettings,
 };
-use agv_controllers::experiments::stability::{
-    euler_stability_boundary, sampled_stability_boundary,
-};
-use agv_controllers::sim::metrics::ErrorStats;
+use agv_experiments::stability::{euler_stability_boundary, sampled_stability_boundary};
 use agv_runtime::observer::{ChannelSettings, CommandDerivative, Discretisation};
+use agv_sim::metrics::ErrorStats;
 use serde_json::{json, Value};
 
 /// Observer discretisation on the command line.

@@ -1,4 +1,4 @@
-//! `agv faults`: the fault campaign. Every fault kind (`agv_controllers::sim::faults`) at
+//! `agv faults`: the fault campaign. Every fault kind (`agv_sim::faults`) at
 //! 0 kg, 60 kg and in case 2 over the seeds, on all cores; each run scored for what the
 //! supervisor made of it.
 //!
@@ -14,9 +14,9 @@ use super::output::say;
 use super::CliError;
 use crate::report::plot::{self, legend, render, FONT_FAMILY, PALETTE};
 use agv_controllers::control::hierarchy::HIGH_TICK_S;
-use agv_controllers::sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
-use agv_controllers::sim::hierarchy::HierarchySettings;
-use agv_controllers::sim::load::Load;
+use agv_sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
+use agv_sim::hierarchy::HierarchySettings;
+use agv_sim::load::Load;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::json;

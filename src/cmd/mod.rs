@@ -60,10 +60,8 @@ pub fn write_file(
 ///
 /// # Errors
 /// [`CliError::Input`] naming the argument: neither `paper` nor a file, or a bad file.
-pub fn scenario_arg(
-    name: &str,
-) -> Result<agv_controllers::experiments::scenario_file::Scenario, CliError> {
-    use agv_controllers::experiments::scenario_file::Scenario;
+pub fn scenario_arg(name: &str) -> Result<agv_experiments::scenario_file::Scenario, CliError> {
+    use agv_experiments::scenario_file::Scenario;
     if name == "paper" {
         return Ok(Scenario::paper());
     }

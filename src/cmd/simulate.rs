@@ -2,7 +2,7 @@
 //!
 //! `agv simulate [--scenario paper|FILE.toml] [--seed N] [--timing uniform|waypoints] --out DIR`
 //! plans the paper's scenario (A to B, back to C, on the built-in warehouse map) or that of a
-//! scenario file ([`agv_controllers::experiments::scenario_file`]: a built-in or ROS map, waypoints, vehicle,
+//! scenario file ([`agv_experiments::scenario_file`]: a built-in or ROS map, waypoints, vehicle,
 //! limits, load, noise, seed; `--seed` overrides the file's), runs the three schemes
 //! (MPC + PID, A* + MPC, MPC + MPC) on the same kinematic simulator (20 Hz held commands,
 //! first-order velocity lag 0.1 s, rate limits 0.5 m/s^2 and 1 rad/s^2, seeded localisation
@@ -32,14 +32,14 @@ use super::output::say;
 use super::CliError;
 use crate::report::figures::{self, FigureData, HierarchyRun};
 use agv_controllers::control::tracking::{StepTiming, TrackingSettings};
-use agv_controllers::experiments::scenario_file::{MapSource, Scenario};
-use agv_controllers::experiments::table1::{run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::planning::route::{plan_route, RouteError};
-use agv_controllers::sim::faults::{run_with_faults, Fault};
-use agv_controllers::sim::hierarchy::{run_hierarchy_with, HierarchySettings};
-use agv_controllers::sim::load::Load;
-use agv_controllers::sim::metrics::ErrorStats;
+use agv_experiments::scenario_file::{MapSource, Scenario};
+use agv_experiments::table1::{run_scheme, ScenarioSettings, Scheme};
 use agv_runtime::vehicle::Actuation;
+use agv_sim::faults::{run_with_faults, Fault};
+use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
+use agv_sim::load::Load;
+use agv_sim::metrics::ErrorStats;
 use serde_json::{json, Value};
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -134,7 +134,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let faults = [scenario.faults.clone(), faults].concat();
     let boxes = faults
         .iter()
-        .filter(|f| f.kind == agv_controllers::sim::faults::FaultKind::Obstacle)
+        .filter(|f| f.kind == agv_sim::faults::FaultKind::Obstacle)
         .count();
     let most = agv_controllers::control::obstacles::MAX_OBSTACLES;
     if boxes > most {

@@ -18,9 +18,9 @@
 use super::output::say;
 use super::CliError;
 use crate::report::plot::{self, chart, headroom, legend, line, range_of, render, PALETTE};
-use agv_controllers::sim::hierarchy::{run_hierarchy_with, HierarchyReport, HierarchySettings};
-use agv_controllers::sim::load::Load;
 use agv_runtime::vehicle::{Actuation, Payload, VehicleParams};
+use agv_sim::hierarchy::{run_hierarchy_with, HierarchyReport, HierarchySettings};
+use agv_sim::load::Load;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde_json::json;

@@ -1,5 +1,5 @@
 //! `agv tune-baselines`: Table I's baselines at their best, tuned on the tuning scenario
-//! ([`agv_controllers::experiments::baseline_tuning`]).
+//! ([`agv_experiments::baseline_tuning`]).
 //!
 //! `agv tune-baselines [--scenario tuning|paper|FILE.toml] [--jobs N] [--out DIR]` plans the
 //! scenario (by default the built-in tuning scenario, `scenarios/tuning.toml`), runs the grid
@@ -23,7 +23,7 @@
 
 use super::output::say;
 use super::CliError;
-use agv_controllers::experiments::baseline_tuning::{
+use agv_experiments::baseline_tuning::{
     baselines_toml, tune, tuning_scenario, Baseline, Evaluation, Map, TuningError, TuningSettings,
 };
 use serde_json::{json, Value};

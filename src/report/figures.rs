@@ -21,13 +21,13 @@ use super::plot::{
     chart, dashed, draw_map, draw_poses, headroom, legend, line, map_size, map_window,
     quiet_corner, range_of, render, DrawResult, FONT_FAMILY, PALETTE,
 };
-use agv_controllers::experiments::harness::TraceRow;
-use agv_controllers::experiments::table1::{Scheme, SchemeRun};
 use agv_controllers::geometry::cross_track_error;
 use agv_controllers::planning::route::PlannedRoute;
 use agv_controllers::planning::velocity::Trajectory;
-use agv_controllers::sim::hierarchy::HierarchyReport;
-use agv_controllers::sim::kinematic::RunReport;
+use agv_experiments::harness::TraceRow;
+use agv_experiments::table1::{Scheme, SchemeRun};
+use agv_sim::hierarchy::HierarchyReport;
+use agv_sim::kinematic::RunReport;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;

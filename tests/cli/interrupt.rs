@@ -32,47 +32,55 @@ fn only_complete_files(dir: &Path) {
     }
 }
 
-/// Starts `agv args`, sends SIGINT after `after`, returns the exit code (None: a signal).
-fn interrupt(args: &[&str], after: Duration) -> Option<i32> {
-    signal(args, after, "-INT")
-}
-
-/// Starts `agv args`, sends `sig` (`-INT`, `-TERM`) after `after`, returns the exit code.
-fn signal(args: &[&str], after: Duration, sig: &str) -> Option<i32> {
+/// Starts `agv -v args`, sends `sig` (`-INT`, `-TERM`) as soon as a line of its log on stderr
+/// contains `sign` (a sign that the run is under way, not a guess at its speed), and returns
+/// the exit code (None: ended by the signal itself).
+fn signal_at(args: &[&str], sign: &str, sig: &str) -> Option<i32> {
+    use std::io::{BufRead, BufReader};
     let mut child = agv_command()
+        .arg("-v")
         .args(args)
         .stdout(Stdio::null())
-        .stderr(Stdio::null())
+        .stderr(Stdio::piped())
         .spawn()
         .expect("agv starts");
-    std::thread::sleep(after);
+    let stderr = child.stderr.take().expect("piped");
+    let (tx, rx) = std::sync::mpsc::channel();
+    let needle = sign.to_string();
+    // Reads the log to its end (so the program never blocks on a full pipe), telling once when
+    // the sign appears.
+    let reader = std::thread::spawn(move || {
+        let mut told = false;
+        for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+            if !told && line.contains(&needle) {
+                told = tx.send(()).is_ok();
+            }
+        }
+    });
+    let seen = rx.recv_timeout(Duration::from_secs(120)).is_ok();
     let _ = Command::new("kill")
         .args([sig, &child.id().to_string()])
         .status();
-    child.wait().expect("agv ends").code()
+    let code = child.wait().expect("agv ends").code();
+    reader.join().expect("the log reader ends");
+    assert!(seen, "`{sign}` never appeared on agv's stderr");
+    code
 }
 
 #[test]
 fn sigint_leaves_only_complete_files() {
-    // The default run: interrupted at growing delays until one lands mid-run (a run that
-    // ends first exits 0, also with complete files).
-    let mut interrupted = 0;
-    for ms in [150u64, 400, 900, 1500] {
-        let d = temp_dir(&format!("sigint-default-{ms}"));
-        let code = interrupt(&["--out", d.to_str().unwrap()], Duration::from_millis(ms));
-        assert!(
-            matches!(code, Some(130) | Some(0)),
-            "exit {code:?} after {ms} ms"
-        );
-        interrupted += usize::from(code == Some(130));
-        only_complete_files(&d);
-    }
-    assert!(interrupted > 0, "no SIGINT landed during the default run");
-    // A long sweep (800 runs), interrupted after a second.
+    // The default run, interrupted once the first Table I run is logged (the hierarchy runs,
+    // most of its work, are still ahead).
+    let d = temp_dir("sigint-default");
+    let code = signal_at(&["--out", d.to_str().unwrap()], "kinematic run", "-INT");
+    assert_eq!(code, Some(130), "the default run was not interrupted");
+    only_complete_files(&d);
+    // A long sweep (800 runs), interrupted once it has planned its runs.
     let d = temp_dir("sigint-sweep");
-    let code = interrupt(
+    let code = signal_at(
         &["sweep", "--seeds", "100", "--out", d.to_str().unwrap()],
-        Duration::from_millis(1000),
+        "sweep planned",
+        "-INT",
     );
     assert_eq!(code, Some(130), "the sweep was not interrupted");
     only_complete_files(&d);
@@ -81,9 +89,9 @@ fn sigint_leaves_only_complete_files() {
 #[test]
 fn sigterm_leaves_only_complete_files() {
     let d = temp_dir("sigterm-sweep");
-    let code = signal(
+    let code = signal_at(
         &["sweep", "--seeds", "100", "--out", d.to_str().unwrap()],
-        Duration::from_millis(1000),
+        "sweep planned",
         "-TERM",
     );
     assert_eq!(code, Some(143), "the sweep was not stopped by SIGTERM");

@@ -4,9 +4,9 @@ use agv_controllers::control::pid::{PidGains, PidSettings, VelocityPid};
 use agv_runtime::observer::{
     ChannelSettings, ResoController, ResoError, ResoOutput, ResoSettings, SampleStatus,
 };
-use agv_runtime::plant::{Plant, PlantSettings};
 use agv_runtime::setting::BadSetting;
 use agv_runtime::vehicle::WheelInput;
+use agv_sim::plant::{Plant, PlantSettings};
 
 /// Run the RESO on the default plant towards (0.3 m/s, 0.2 rad/s); `corrupt(k, v, w)` may
 /// replace the measurement of tick `k`. Returns the outputs and the final true velocities.

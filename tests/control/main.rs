@@ -2,5 +2,6 @@
 //! the PID baseline's bad input, and the `no_std` build of the observer core.
 
 mod bad_input;
+mod derived;
 mod no_std;
 mod reso;

@@ -2,13 +2,13 @@
 //! sampled-time counterpart at 100 Hz, the stability boundary in `b / b0`, the deadbeat
 //! Euler observer, and `sat_eps`.
 
-use agv_controllers::experiments::stability::{
+use agv_experiments::stability::{
     euler_stability_boundary, sampled_loop_is_stable, sampled_stability_boundary,
 };
 use agv_runtime::observer::{
     sat, sat_eps, sat_eps_slope, ChannelSettings, Discretisation, ResoChannel,
 };
-use agv_runtime::plant::rk4_step;
+use agv_sim::plant::rk4_step;
 use proptest::prelude::*;
 
 /// A random first-order plant `eta' = f(eta, w) + b u` with a bounded smooth `f`, a smooth

@@ -4,7 +4,7 @@
 
 use agv::cmd::nmpc::{anchor_weights, solve, Problem};
 use agv::cmd::qp::QpSolverKind;
-use agv_controllers::testing::TrackingFixture;
+use agv_experiments::testing::TrackingFixture;
 use agv_runtime::limits::KinematicLimits;
 use proptest::prelude::*;
 

@@ -3,7 +3,7 @@
 //! our condensing of the anchor problem reproduces the anchors' P and q.
 
 use agv_controllers::solvers::{paper_input_set, realtime_fista_settings, UnicycleFista20};
-use agv_controllers::testing::TrackingFixture;
+use agv_experiments::testing::TrackingFixture;
 use agv_runtime::nmpc::unicycle_step;
 use agv_runtime::solver::{FistaSettings, SolveStatus, WarmStart};
 

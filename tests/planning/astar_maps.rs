@@ -9,7 +9,7 @@ use agv_controllers::geometry::Pose;
 use agv_controllers::planning::astar::{self, PlanError, Planner};
 use agv_controllers::planning::map::{InflatedGrid, OccupancyGrid};
 use agv_controllers::planning::warehouse;
-use agv_controllers::testing::random_pairs;
+use agv_experiments::testing::random_pairs;
 
 fn shared_maps(test: &str) -> Option<PathBuf> {
     common::shared_dir_or_skip(test).map(|s| s.join("maps"))

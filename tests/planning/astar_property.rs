@@ -95,6 +95,7 @@ proptest! {
     // Failing cases are kept beside this file, in astar_property.proptest-regressions.
     #![proptest_config(ProptestConfig {
         cases: 400,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261225),
         failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("proptest-regressions"))),
         ..ProptestConfig::default()
     })]

@@ -8,7 +8,7 @@ use agv_controllers::planning::astar;
 use agv_controllers::planning::map::{InflatedGrid, OccupancyGrid};
 use agv_controllers::planning::smoothing::{smooth_on_map, SmoothStatus, SmoothingSettings};
 use agv_controllers::planning::warehouse;
-use agv_controllers::testing::random_pairs;
+use agv_experiments::testing::random_pairs;
 use agv_runtime::limits::KinematicLimits;
 
 /// `min_smoothed`: how many of the pairs must smooth (the rest keep the A* path).

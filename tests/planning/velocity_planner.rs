@@ -9,7 +9,7 @@ use agv_controllers::planning::astar;
 use agv_controllers::planning::map::{InflatedGrid, OccupancyGrid};
 use agv_controllers::planning::velocity::{self, Trajectory, VelocitySettings};
 use agv_controllers::planning::warehouse;
-use agv_controllers::testing::random_pairs;
+use agv_experiments::testing::random_pairs;
 use agv_runtime::limits::KinematicLimits;
 
 /// Every property the planner promises; returns the number of in-place turn intervals.

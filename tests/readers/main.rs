@@ -44,6 +44,7 @@ fn run(name: &str, strategy: impl Strategy<Value = Vec<u8>>, check: fn(&[u8])) {
     let mut runner = TestRunner::new(Config {
         cases: CASES,
         failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261225),
         ..Config::default()
     });
     let result = runner.run(&strategy, |bytes| {

@@ -6,9 +6,9 @@
 //! Each function panics when a property does not hold; that is what the fuzzer reports.
 
 use agv::cmd::qp::{solve_text, QpSolverKind};
-use agv_controllers::experiments::scenario_file::ScenarioFile;
 use agv_controllers::geometry::Pose;
 use agv_controllers::planning::map::{MapMetadata, MapMode, OccupancyGrid};
+use agv_experiments::scenario_file::ScenarioFile;
 use std::path::{Path, PathBuf};
 
 /// A folder that holds nothing: a relative file named by the input resolves to a missing file.
@@ -92,7 +92,7 @@ pub fn scenario_toml(data: &[u8]) {
                 // `[[faults]]`: each in range and written back as it was read.
                 for f in &s.faults {
                     assert!(f.validate().is_ok(), "{f:?}");
-                    let again = agv_controllers::sim::faults::Fault::parse(&f.text());
+                    let again = agv_sim::faults::Fault::parse(&f.text());
                     assert_eq!(again.as_ref(), Ok(f), "{}", f.text());
                 }
             }

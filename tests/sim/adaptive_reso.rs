@@ -4,14 +4,12 @@
 //! (`agv dynamics --case 1|2`); upper bounds at most 1.5x the measured value, ratios at the
 //! issue's thresholds.
 
-use agv_controllers::experiments::command_profile::CommandProfile;
-use agv_controllers::experiments::harness::{run_reso_with_step, PayloadStep, TraceRow};
-use agv_controllers::experiments::reso_vs_pid::{
-    run_case_with_pid, tune_vehicle_pid, Case, ExperimentSettings,
-};
+use agv_experiments::command_profile::CommandProfile;
+use agv_experiments::harness::{run_reso_with_step, PayloadStep, TraceRow};
+use agv_experiments::reso_vs_pid::{run_case_with_pid, tune_vehicle_pid, Case, ExperimentSettings};
 use agv_runtime::observer::ResoSettings;
-use agv_runtime::plant::{Disturbance, PlantSettings};
 use agv_runtime::vehicle::Payload;
+use agv_sim::plant::{Disturbance, PlantSettings};
 use proptest::prelude::*;
 
 fn reso_settings(s: &ExperimentSettings) -> ResoSettings {
@@ -127,7 +125,7 @@ fn the_mass_estimate_follows_a_payload_step_both_ways() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, rng_seed: proptest::test_runner::RngSeed::Fixed(20261225), .. ProptestConfig::default() })]
 
     /// Payloads 0-90 kg, a step between two of them at any time, constant disturbances up to
     /// 0.2 M and 0.2 I either way: the loop stays stable (velocity errors bounded), b / b0

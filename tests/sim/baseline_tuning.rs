@@ -1,11 +1,11 @@
-//! The baselines' tuning search (`agv_controllers::experiments::baseline_tuning`) on small
+//! The baselines' tuning search (`agv_experiments::baseline_tuning`) on small
 //! grids of the tuning scenario: the point it returns satisfies its constraints and is the
 //! best it evaluated, the search is deterministic, and bad dimensions are refused.
 
-use agv_controllers::experiments::baseline_tuning::{
+use agv_controllers::planning::route::PlannedRoute;
+use agv_experiments::baseline_tuning::{
     tune, tuning_scenario, Baseline, Sequential, TuningError, TuningSettings,
 };
-use agv_controllers::planning::route::PlannedRoute;
 use std::sync::OnceLock;
 
 fn plan() -> &'static PlannedRoute {

@@ -2,11 +2,11 @@
 //! 0 kg, and the supervisor on and off giving the same run when nothing goes wrong.
 
 use agv_controllers::control::supervisor::{StopReason, SupervisorSettings, SupervisorState};
-use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
 use agv_controllers::planning::route::PlannedRoute;
-use agv_controllers::sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
-use agv_controllers::sim::hierarchy::{run_hierarchy_with, HierarchySettings};
-use agv_controllers::sim::load::Load;
+use agv_experiments::table1::{plan_paper, ScenarioSettings};
+use agv_sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
+use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
+use agv_sim::load::Load;
 use std::sync::OnceLock;
 
 fn plan() -> &'static PlannedRoute {

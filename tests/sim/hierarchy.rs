@@ -6,17 +6,15 @@
 //! profiles); the paper's experiment (0.071 / 0.019 m at 0 kg, 0.105 / 0.029 m at 60 kg) must
 //! be beaten. They hold seed 1 only: e_max depends on the noise draw (the sweep of
 //! `the_true_vehicle_stays_inside_its_limits`, seeds 1-4, 0-90 kg: 0.0101 to 0.0129 m). The figures are printed by
-//! `cargo run --release -p agv-controllers --example hierarchy_figures`; the allocation-free
+//! `cargo run --release --example hierarchy_figures`; the allocation-free
 //! tick is checked in `tests/alloc_hierarchy.rs`.
 
 use agv_controllers::control::hierarchy::HIGH_TICK_S;
-use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
 use agv_controllers::planning::route::PlannedRoute;
-use agv_controllers::sim::hierarchy::{
-    run_hierarchy, Hierarchy, HierarchyReport, HierarchySettings,
-};
-use agv_controllers::sim::load::Load;
-use agv_controllers::sim::SimError;
+use agv_experiments::table1::{plan_paper, ScenarioSettings};
+use agv_sim::hierarchy::{run_hierarchy, Hierarchy, HierarchyReport, HierarchySettings};
+use agv_sim::load::Load;
+use agv_sim::SimError;
 use std::sync::OnceLock;
 
 const LOADS: [Load; 3] = [
@@ -173,8 +171,8 @@ fn bad_settings_are_rejected() {
 /// The true vehicle inside its limits (issue 12): `|v| <= 1.01 v_max`, `|omega| <= 1.01 w_max`,
 /// `|v| + k_vw |omega| <= 1.01 v_lim` at every 1 kHz plant step, in every nominal run (0 kg,
 /// 60 kg, case 2 on wheel torques; 0 and 60 kg on motor voltages) and over a sweep of payloads
-/// 0-90 kg, f = 0 and 0.2, seeds 1-4. Measured at seed 1 (`cargo run --release -p
-/// agv-controllers --example limiter_study`): at most 0.997 v_max, 0.998 w_max, 0.998 v_lim;
+/// 0-90 kg, f = 0 and 0.2, seeds 1-4. Measured at seed 1 (`cargo run --release
+/// --example limiter_study`): at most 0.997 v_max, 0.998 w_max, 0.998 v_lim;
 /// without the limiter and the cruise margin up to 1.083, 1.106 and 1.100 (case 2).
 #[test]
 fn the_true_vehicle_stays_inside_its_limits() {
@@ -208,7 +206,7 @@ fn the_true_vehicle_stays_inside_its_limits() {
         }
     }
     for s in &cases {
-        let r = agv_controllers::sim::hierarchy::run_hierarchy_with(plan, s).unwrap();
+        let r = agv_sim::hierarchy::run_hierarchy_with(plan, s).unwrap();
         let l = s.controller.tracking.limits;
         let what = format!("{:?} seed {} {:?}", s.load, s.seed, s.controller.actuation);
         assert!(

@@ -1,9 +1,9 @@
 //! The vehicle plant of `eq1`: free motion, torque response, limits, RK4 order, payload,
 //! disturbances, DC motors, noise and parameter validation.
 
-use agv_runtime::plant::{Disturbance, NoiseSettings, Plant, PlantSettings, VehicleState};
 use agv_runtime::setting::BadSetting;
 use agv_runtime::vehicle::{Actuation, Payload, VehicleParams, WheelInput};
+use agv_sim::plant::{Disturbance, NoiseSettings, Plant, PlantSettings, VehicleState};
 
 fn plant(settings: PlantSettings) -> Plant {
     Plant::new(settings).expect("valid settings")

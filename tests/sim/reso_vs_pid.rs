@@ -6,18 +6,16 @@
 use std::sync::OnceLock;
 
 use agv_controllers::control::pid::PidGains;
-use agv_controllers::experiments::command_profile::CommandProfile;
-use agv_controllers::experiments::harness::run_reso;
-use agv_controllers::experiments::pid_tuning::{
-    pid_step_on_integrator, pid_step_on_vehicle, Channel, TunedPid,
-};
-use agv_controllers::experiments::reso_vs_pid::{
+use agv_experiments::command_profile::CommandProfile;
+use agv_experiments::harness::run_reso;
+use agv_experiments::pid_tuning::{pid_step_on_integrator, pid_step_on_vehicle, Channel, TunedPid};
+use agv_experiments::reso_vs_pid::{
     run_case_with_pid, tune_vehicle_pid, Case, CaseReport, ExperimentSettings,
 };
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::observer::{CommandDerivative, Discretisation, ResoSettings};
-use agv_runtime::plant::NoiseSettings;
 use agv_runtime::vehicle::Actuation;
+use agv_sim::plant::NoiseSettings;
 
 /// The experiment's settings with the paper's fixed `b0 = 1`.
 pub fn paper() -> ExperimentSettings {

@@ -1,14 +1,14 @@
-//! Scenario files (`scenarios/*.toml`, `agv_controllers::experiments::scenario_file`): every
+//! Scenario files (`scenarios/*.toml`, `agv_experiments::scenario_file`): every
 //! shipped file parses, `default.toml` is the built-in paper scenario, bad keys, types and
 //! values are rejected naming the key (through `agv simulate`: `cli::scenarios`).
 
 use crate::common;
-use agv_controllers::experiments::baseline_tuning::{baselines_toml, tuning_scenario};
-use agv_controllers::experiments::scenario_file::{
+use agv_experiments::baseline_tuning::{baselines_toml, tuning_scenario};
+use agv_experiments::scenario_file::{
     BuiltinMap, MapSource, Scenario, ScenarioFile, ScenarioFileError,
 };
-use agv_controllers::experiments::table1::BaselineSettings;
-use agv_controllers::sim::load::Load;
+use agv_experiments::table1::BaselineSettings;
+use agv_sim::load::Load;
 use std::path::{Path, PathBuf};
 
 fn root() -> &'static Path {

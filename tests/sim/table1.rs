@@ -10,12 +10,12 @@
 //! smoothing of leg A-B succeeds), and the paper's MPC + MPC figures (0.028 / 0.008 / 0.011 m)
 //! must be beaten.
 
-use agv_controllers::experiments::table1::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_controllers::geometry::wrap_angle;
 use agv_controllers::planning::route::{LegSmoothing, PlannedRoute};
 use agv_controllers::planning::velocity::Trajectory;
-use agv_controllers::sim::kinematic::{RunReport, SimSettings};
+use agv_experiments::table1::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_runtime::limits::KinematicLimits;
+use agv_sim::kinematic::{RunReport, SimSettings};
 use std::sync::OnceLock;
 
 struct Table {

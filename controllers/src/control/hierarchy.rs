@@ -21,9 +21,7 @@
 
 use super::obstacles::{CollisionMonitor, CollisionMonitorSettings, ObstacleBox, ObstacleError};
 use super::pose_filter::{PoseFilter, VelocityResponse};
-use super::supervisor::{
-    StopReason, Supervisor, SupervisorSettings, SupervisorState, TickFacts, RAMP_MARGIN,
-};
+use super::supervisor::{StopReason, Supervisor, SupervisorSettings, SupervisorState, TickFacts};
 use super::tracker::Tracker;
 use super::tracking::{TrackingError, TrackingMpc, TrackingSettings};
 use crate::planning::velocity::{Trajectory, TrajectorySample, VelocitySettings};
@@ -158,12 +156,14 @@ pub struct HierarchyControllerSettings {
     /// The vehicle: its torque or voltage limit bounds the RESO's outputs. Default
     /// [`VehicleParams::default`].
     pub params: VehicleParams,
-    /// The tracking MPC (with its kinematic limits); `tick_s` is replaced by [`HIGH_TICK_S`].
+    /// The tracking MPC (with its kinematic limits); its `tick_s` must be [`HIGH_TICK_S`].
     /// Default [`hierarchy_tracking`].
     pub tracking: TrackingSettings,
-    /// The RESO controller; `wheel_output_max` is replaced by the vehicle's limit for
-    /// [`HierarchyControllerSettings::actuation`], and `dt_s`, `command_period_s` by
-    /// [`LOW_TICK_S`], [`HIGH_TICK_S`]. Default the paper's.
+    /// The RESO controller: `dt_s` must be [`LOW_TICK_S`] and `command_period_s`
+    /// [`HIGH_TICK_S`]; `wheel_output_max` at most the vehicle's limit for
+    /// [`HierarchyControllerSettings::actuation`], infinite (the default) for that limit;
+    /// `adaptation` and `envelope` `None` (the controller sets them,
+    /// [`HierarchyControllerSettings::derive`]). Default the paper's.
     pub reso: ResoSettings,
     /// What the RESO drives: wheel torques (`eq1` as written, the default) or motor voltages,
     /// as on the paper's vehicle ([`HierarchyControllerSettings::with_motors`]).
@@ -263,18 +263,10 @@ impl HierarchyControllerSettings {
         }
     }
 
-    /// The RESO's per-wheel output limit: the torque limit (N m) or the voltage limit (V).
+    /// The vehicle's per-wheel input limit for the actuation: the torque limit (N m) or the
+    /// voltage limit (V).
     pub fn wheel_output_max(&self) -> f64 {
         self.params.wheel_input_max(self.actuation)
-    }
-
-    /// The largest wheel input the RESO can give: the wheel limit, or `eq22`'s mix of the two
-    /// channels' output bounds `M_v (1 + eps/2)` and `M_omega (1 + eps/2)` when smaller. A
-    /// wheel at 0.99 of it counts as saturated for the supervisor.
-    pub fn wheel_cap(&self) -> f64 {
-        let r = self.effective_reso();
-        let mix = 0.5 * (r.m_v + r.m_omega) * (1.0 + 0.5 * r.eps);
-        mix.min(r.wheel_output_max)
     }
 
     /// The limits references are timed for: the tracking limits' `v_max`, `w_max` and `v_lim`
@@ -289,17 +281,85 @@ impl HierarchyControllerSettings {
         }
     }
 
-    /// The tracking MPC's settings as the controller runs them (`tick_s` = [`HIGH_TICK_S`]).
-    pub fn effective_tracking(&self) -> TrackingSettings {
-        TrackingSettings {
-            tick_s: HIGH_TICK_S,
-            ..self.tracking
-        }
+    /// What the controller runs, derived once from these settings: the tracking MPC at
+    /// [`HIGH_TICK_S`], the RESO at [`LOW_TICK_S`] with commands every [`HIGH_TICK_S`], its
+    /// output bounded by `reso.wheel_output_max` or, when that is infinite (the default), by
+    /// the vehicle's limit for the actuation, its payload adaptation from
+    /// [`HierarchyControllerSettings::adaptive_b0`] and its envelope from
+    /// [`HierarchyControllerSettings::speed_limiter`]. Nothing a user sets is replaced: a
+    /// field the controller cannot honour is a [`BadSetting`] naming it.
+    ///
+    /// # Errors
+    /// [`BadSetting`] naming the first bad field: `tracking.tick_s` other than
+    /// [`HIGH_TICK_S`]; `reso.dt_s` other than [`LOW_TICK_S`]; `reso.command_period_s` other
+    /// than [`HIGH_TICK_S`]; `reso.wheel_output_max` above the vehicle's limit (and finite);
+    /// `reso.adaptation` or `reso.envelope` given (they are `adaptive_b0`'s and
+    /// `speed_limiter`'s); and every field's own range.
+    pub fn derive(&self) -> Result<DerivedSettings, BadSetting> {
+        use agv_runtime::setting::require;
+        self.params.validate()?;
+        require(
+            self.tracking.tick_s == HIGH_TICK_S,
+            "tracking.tick_s",
+            self.tracking.tick_s,
+            "must be the controller's period, HIGH_TICK_S = 0.05 s",
+        )?;
+        require(
+            self.reso.dt_s == LOW_TICK_S,
+            "reso.dt_s",
+            self.reso.dt_s,
+            "must be the controller's low-level step, LOW_TICK_S = 0.01 s",
+        )?;
+        require(
+            self.reso.command_period_s == HIGH_TICK_S,
+            "reso.command_period_s",
+            self.reso.command_period_s,
+            "must be the controller's period, HIGH_TICK_S = 0.05 s",
+        )?;
+        let limit = self.wheel_output_max();
+        let w = self.reso.wheel_output_max;
+        require(
+            w <= limit || w == f64::INFINITY,
+            "reso.wheel_output_max",
+            w,
+            "must be at most the vehicle's wheel limit for the actuation (infinity: that limit)",
+        )?;
+        let unset = |name, given: bool, allowed| require(!given, name, 1.0, allowed);
+        unset(
+            "reso.adaptation",
+            self.reso.adaptation.is_some(),
+            "must be None: the controller sets it from params when adaptive_b0 is on",
+        )?;
+        unset(
+            "reso.envelope",
+            self.reso.envelope.is_some(),
+            "must be None: the controller sets it from tracking.limits when speed_limiter is on",
+        )?;
+        self.tracking.validate()?;
+        let reso = self.running_reso(w.min(limit));
+        reso.validate()?;
+        self.supervisor.validate()?;
+        self.collision.validate()?;
+        require(
+            (0.5..=1.0).contains(&self.cruise_fraction),
+            "cruise_fraction",
+            self.cruise_fraction,
+            "must be in [0.5, 1]",
+        )?;
+        positive("max_pose_age_s", self.max_pose_age_s)?;
+        // The largest wheel input the RESO can give: its output bound, or `eq22`'s mix of the
+        // two channels' bounds `M (1 + eps/2)` when smaller.
+        let mix = 0.5 * (reso.m_v + reso.m_omega) * (1.0 + 0.5 * reso.eps);
+        Ok(DerivedSettings {
+            tracking: self.tracking,
+            reso,
+            wheel_cap: mix.min(reso.wheel_output_max),
+            cruise_limits: self.cruise_limits(),
+        })
     }
 
-    /// The RESO's settings as the controller runs them (the wheel limit, [`LOW_TICK_S`],
-    /// [`HIGH_TICK_S`]).
-    pub fn effective_reso(&self) -> ResoSettings {
+    /// The RESO's settings as the controller runs them, with the output bound `wheel_max`.
+    fn running_reso(&self, wheel_max: f64) -> ResoSettings {
         let p = &self.params;
         let adaptation = self.adaptive_b0.then(|| {
             let (m, i, r_w, l_w) = (p.mass_kg, p.inertia_kgm2, p.wheel_radius_m, p.half_track_m);
@@ -325,33 +385,37 @@ impl HierarchyControllerSettings {
             ..VelocityEnvelope::new(l.v_max, l.w_max, l.k_vw, l.v_lim)
         });
         ResoSettings {
-            wheel_output_max: self.wheel_output_max(),
-            dt_s: LOW_TICK_S,
-            command_period_s: HIGH_TICK_S,
+            wheel_output_max: wheel_max,
             adaptation,
             envelope,
             ..self.reso
         }
     }
 
-    /// Checks every field (the parts as the controller runs them, by their own `validate`).
+    /// Checks every field ([`HierarchyControllerSettings::derive`]).
     ///
     /// # Errors
     /// [`BadSetting`] naming the first bad field.
     pub fn validate(&self) -> Result<(), BadSetting> {
-        self.params.validate()?;
-        self.effective_tracking().validate()?;
-        self.effective_reso().validate()?;
-        self.supervisor.validate()?;
-        self.collision.validate()?;
-        agv_runtime::setting::require(
-            (0.5..=1.0).contains(&self.cruise_fraction),
-            "cruise_fraction",
-            self.cruise_fraction,
-            "must be in [0.5, 1]",
-        )?;
-        positive("max_pose_age_s", self.max_pose_age_s)
+        self.derive().map(|_| ())
     }
+}
+
+/// What a [`HierarchyController`] runs, derived once from its
+/// [`HierarchyControllerSettings`] ([`HierarchyControllerSettings::derive`]); read it with
+/// [`HierarchyController::derived`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DerivedSettings {
+    /// The tracking MPC's settings.
+    pub tracking: TrackingSettings,
+    /// The RESO's settings: the output bound, the adaptation and the envelope filled in.
+    pub reso: ResoSettings,
+    /// The largest wheel input the RESO can give: its output bound, or `eq22`'s mix of the
+    /// two channels' bounds `M_v (1 + eps/2)` and `M_omega (1 + eps/2)` when smaller. A wheel
+    /// at 0.99 of it counts as saturated for the supervisor.
+    pub wheel_cap: f64,
+    /// [`HierarchyControllerSettings::cruise_limits`].
+    pub cruise_limits: KinematicLimits,
 }
 
 /// Why the controller could not be built.
@@ -377,14 +441,13 @@ pub enum HierarchyError {
 /// `tests/alloc_hierarchy.rs`).
 pub struct HierarchyController {
     settings: HierarchyControllerSettings,
+    derived: DerivedSettings,
     mpc: TrackingMpc,
     reso: ResoController,
     supervisor: Supervisor,
     monitor: CollisionMonitor,
     /// Stopped for an obstacle, and no new reference since: the path stays blocked.
     blocked: bool,
-    /// The largest wheel input the RESO can give ([`HierarchyControllerSettings::wheel_cap`]).
-    wheel_cap: f64,
     /// The reference's clock is the step's time minus this (s): zero until a stop's end
     /// re-times the reference from the current pose.
     time_offset_s: f64,
@@ -401,17 +464,17 @@ impl HierarchyController {
     /// # Allocation
     /// The MPC's solver.
     pub fn new(settings: HierarchyControllerSettings) -> Result<Self, HierarchyError> {
-        settings.validate()?;
+        let derived = settings.derive()?;
         let none = Trajectory::from_samples(vec![TrajectorySample::default()])
             .expect("one finite sample is a trajectory");
         Ok(Self {
             settings,
-            mpc: TrackingMpc::new(&none, settings.effective_tracking())?,
-            reso: ResoController::new(settings.effective_reso())?,
+            derived,
+            mpc: TrackingMpc::new(&none, derived.tracking)?,
+            reso: ResoController::new(derived.reso)?,
             supervisor: Supervisor::new(settings.supervisor)?,
             monitor: CollisionMonitor::new(settings.collision)?,
             blocked: false,
-            wheel_cap: settings.wheel_cap(),
             time_offset_s: 0.0,
             has_reference: false,
         })
@@ -514,7 +577,7 @@ impl HierarchyController {
         let mut poses = Vec::with_capacity(s.len() - best + 1);
         poses.push(start);
         poses.extend(s[best + 1..].iter().map(TrajectorySample::pose));
-        let limits = self.settings.cruise_limits();
+        let limits = self.derived.cruise_limits;
         match crate::planning::velocity::plan(&poses, &limits, &self.settings.replan_velocity) {
             Ok(tr) if poses.len() >= 2 => {
                 self.mpc.set_trajectory(&tr);
@@ -525,6 +588,11 @@ impl HierarchyController {
                 self.mpc.reset();
             }
         }
+    }
+
+    /// What the controller runs, derived from its settings at construction.
+    pub fn derived(&self) -> &DerivedSettings {
+        &self.derived
     }
 
     /// The tracking MPC.
@@ -624,7 +692,7 @@ impl HierarchyController {
     /// The collision monitor's check: along the MPC's prediction when its solve was applied,
     /// else along the command held; then braking at the stop's deceleration.
     fn predicts_collision(&self, m: &PoseMeasurement, c: &super::tracker::TrackCommand) -> bool {
-        let decel = RAMP_MARGIN * self.settings.supervisor.decel_mps2;
+        let decel = self.settings.supervisor.ramp_decel_mps2();
         let z = self.mpc.predicted_states();
         let plan = self.mpc.plan();
         if !c.fallback && z.iter().all(|x| x.is_finite()) && plan.len() >= 2 {
@@ -642,7 +710,7 @@ impl HierarchyController {
         self.reso
             .set_translation_only(self.supervisor.translation_only());
         let u = self.reso.step(m.v_mps, m.omega_radps);
-        let limit = 0.99 * self.wheel_cap;
+        let limit = 0.99 * self.derived.wheel_cap;
         self.supervisor.low_step(
             u.right.abs().max(u.left.abs()) >= limit,
             [m.v_mps, m.omega_radps],

@@ -22,8 +22,9 @@
 
 use agv_runtime::setting::{positive, BadSetting};
 
-/// The stop's command ramps at this fraction of the deceleration limits.
-pub const RAMP_MARGIN: f64 = 0.7;
+/// The stop's command ramps at this fraction of the deceleration limits
+/// ([`SupervisorSettings::ramp_decel_mps2`]).
+const RAMP_MARGIN: f64 = 0.7;
 
 /// Where the supervisor is.
 #[repr(u8)]
@@ -180,6 +181,12 @@ impl Default for SupervisorSettings {
 }
 
 impl SupervisorSettings {
+    /// The deceleration the stop's command ramps at (m/s^2): [`RAMP_MARGIN`] of
+    /// `decel_mps2` (the collision monitor brakes at it too).
+    pub fn ramp_decel_mps2(&self) -> f64 {
+        RAMP_MARGIN * self.decel_mps2
+    }
+
     /// Checks every field.
     ///
     /// # Errors

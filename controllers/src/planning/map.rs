@@ -40,16 +40,20 @@
 //! transform is cheap and distances are rotation invariant.
 
 mod edt;
+#[cfg(feature = "maps")]
 mod image;
 mod inflated;
+#[cfg(feature = "maps")]
 mod meta;
 
 use std::path::{Path, PathBuf};
 
 use crate::geometry::Pose;
 
+#[cfg(feature = "maps")]
 pub use image::PgmError;
 pub use inflated::{Collision, InflatedGrid, PathCheck};
+#[cfg(feature = "maps")]
 pub use meta::{MapMetadata, MapMode};
 
 /// A grid cell: column (along the grid's x axis) and row (row 0 at the bottom).
@@ -166,6 +170,7 @@ pub enum MapError {
         path: PathBuf,
     },
     /// The PGM image is malformed.
+    #[cfg(feature = "maps")]
     #[error("PGM image {path}: {problem}")]
     Pgm {
         /// The image file.
@@ -317,6 +322,7 @@ impl OccupancyGrid {
         )
     }
 
+    #[cfg(feature = "maps")]
     /// Reads a ROS `map_server` YAML file and its image (PGM P2/P5 or PNG) by the Nav2 rules of
     /// the [module documentation](self).
     ///
@@ -330,6 +336,7 @@ impl OccupancyGrid {
         Self::from_yaml_str(&text, base)
     }
 
+    #[cfg(feature = "maps")]
     /// Like [`OccupancyGrid::load`] from YAML text, with `image` resolved against `base_dir`.
     ///
     /// # Errors
@@ -339,6 +346,7 @@ impl OccupancyGrid {
         Self::from_metadata(&meta)
     }
 
+    #[cfg(feature = "maps")]
     /// Reads the image named by `meta` and classifies its pixels.
     ///
     /// # Errors
@@ -349,6 +357,7 @@ impl OccupancyGrid {
         Self::from_image_bytes(meta, &bytes)
     }
 
+    #[cfg(feature = "maps")]
     /// Classifies the pixels of an image file's bytes (PGM or PNG, told apart by their magic
     /// bytes) by `meta`; `meta.image` only names the image in errors.
     ///
@@ -623,6 +632,7 @@ fn check_size(width: usize, height: usize) -> Result<(), MapError> {
     Ok(())
 }
 
+#[cfg(feature = "maps")]
 fn io_error(path: &Path, source: std::io::Error) -> MapError {
     if source.kind() == std::io::ErrorKind::NotFound {
         MapError::MissingFile {
@@ -642,6 +652,7 @@ pub const MAX_IMAGE_BYTES: u64 = 4 * MAX_CELLS as u64 + 4096;
 /// Largest map YAML file read (bytes): a ROS map's YAML is a few hundred bytes.
 pub const MAX_YAML_BYTES: u64 = 1 << 20;
 
+#[cfg(feature = "maps")]
 fn read_error(e: crate::files::ReadError) -> MapError {
     use crate::files::ReadError;
     match e {
@@ -650,10 +661,12 @@ fn read_error(e: crate::files::ReadError) -> MapError {
     }
 }
 
+#[cfg(feature = "maps")]
 fn read_bytes(path: &Path) -> Result<Vec<u8>, MapError> {
     crate::files::read_bounded(path, MAX_IMAGE_BYTES, "map image").map_err(read_error)
 }
 
+#[cfg(feature = "maps")]
 fn read_text(path: &Path) -> Result<String, MapError> {
     crate::files::read_text_bounded(path, MAX_YAML_BYTES, "map YAML file").map_err(read_error)
 }
@@ -732,6 +745,7 @@ mod tests {
         assert_eq!((c.unknown, c.intermediate, c.free), (1, 1, 200 - 10));
     }
 
+    #[cfg(feature = "maps")]
     #[test]
     fn pgm_round_trip_keeps_trinary_values() {
         let mut g = grid(7, 5, 0.0);
@@ -751,6 +765,7 @@ mod tests {
         assert_eq!(back, g);
     }
 
+    #[cfg(feature = "maps")]
     #[test]
     fn loads_png_maps_end_to_end() {
         let dir = std::env::temp_dir().join(format!("agv-map-png-{}", std::process::id()));

@@ -105,11 +105,12 @@ pub struct AgvResoSettings {
     pub m_v: f64,
     /// Output bound of the `omega` channel (`M_omega`).
     pub m_omega: f64,
-    /// Per-wheel output limit (N m or V). Replaced by the vehicle's limit in a controller.
+    /// Per-wheel output limit (N m or V). In a controller: at most the vehicle's limit,
+    /// infinity for that limit.
     pub wheel_output_max: f64,
-    /// Step (s). Replaced by 0.01 in a controller.
+    /// Step (s). In a controller: 0.01 (others are a bad setting).
     pub dt_s: f64,
-    /// Period of the velocity commands (s). Replaced by 0.05 in a controller.
+    /// Period of the velocity commands (s). In a controller: 0.05 (others are a bad setting).
     pub command_period_s: f64,
 }
 
@@ -570,7 +571,10 @@ pub unsafe extern "C" fn agv_controller_step_low(
 pub unsafe extern "C" fn agv_reso_settings_default(out: *mut AgvResoSettings) -> AgvStatus {
     guard(|| {
         non_null!(out);
-        let s = HierarchyControllerSettings::default().effective_reso();
+        let s = match HierarchyControllerSettings::default().derive() {
+            Ok(d) => d.reso,
+            Err(e) => return fail(AgvStatus::BadSetting, format!("defaults: {e}")),
+        };
         debug_assert_eq!(s.command_period_s, HIGH_TICK_S);
         // SAFETY: checked non-null.
         unsafe { out.write(AgvResoSettings::from_rust(&s)) };

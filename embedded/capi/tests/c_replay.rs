@@ -5,9 +5,9 @@
 
 use agv_capi::{agv_controller_settings_default, AgvActuation, AgvControllerSettings};
 use agv_controllers::control::hierarchy::{HIGH_TICK_S, LOW_TICKS};
-use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
-use agv_controllers::sim::hierarchy::{Hierarchy, HierarchySettings};
-use agv_controllers::sim::load::Load;
+use agv_experiments::table1::{plan_paper, ScenarioSettings};
+use agv_sim::hierarchy::{Hierarchy, HierarchySettings};
+use agv_sim::load::Load;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -107,9 +107,9 @@ impl Qp {
     }
 
     /// The anchors' tracking QP condensed at horizon `h`, with or without 4 corridor rows
-    /// per stage ([`agv_controllers::testing::tracking_qp`]).
+    /// per stage ([`agv_experiments::testing::tracking_qp`]).
     pub fn tracking(h: usize, corridor: bool) -> Option<Qp> {
-        let d = agv_controllers::testing::tracking_qp(h, corridor);
+        let d = agv_experiments::testing::tracking_qp(h, corridor);
         let n = d.n;
         let ni = 2 * h;
         // The input rows come first (stage-major), then the state rows.

@@ -7,16 +7,16 @@ use super::schema::{
     NoiseSection, ScenarioFile, VehicleSection, Waypoint,
 };
 use super::{MapSource, Scenario, ScenarioFileError, CONTROLLER_FREQUENCY_HZ};
-use crate::control::tracking::HORIZON;
-use crate::experiments::table1::{BaselineSettings, ScenarioSettings};
-use crate::geometry::Pose;
-use crate::planning::map::OccupancyGrid;
-use crate::planning::route::RouteSettings;
-use crate::planning::warehouse;
-use crate::sim::hierarchy::HierarchySettings;
-use crate::sim::load::Load;
+use crate::table1::{BaselineSettings, ScenarioSettings};
+use agv_controllers::control::tracking::HORIZON;
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::map::OccupancyGrid;
+use agv_controllers::planning::route::RouteSettings;
+use agv_controllers::planning::warehouse;
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::vehicle::{MotorParams, VehicleParams};
+use agv_sim::hierarchy::HierarchySettings;
+use agv_sim::load::Load;
 use std::path::{Path, PathBuf};
 
 /// A numeric range check: `lo <(=) name <= hi`.
@@ -509,7 +509,7 @@ impl ScenarioFile {
                         });
                     }
                 }
-                crate::sim::faults::Fault::parse(&f.text())
+                agv_sim::faults::Fault::parse(&f.text())
                     .map_err(|source| ScenarioFileError::Fault { index, source })
             })
             .collect::<Result<Vec<_>, _>>()?;

@@ -3,8 +3,8 @@
 
 use super::integrate::rk4_step;
 use super::noise::GaussianNoise;
-use crate::setting::{finite, non_negative, positive, BadSetting};
-use crate::vehicle::{Actuation, Payload, VehicleParams, WheelInput};
+use agv_runtime::setting::{finite, non_negative, positive, BadSetting};
+use agv_runtime::vehicle::{Actuation, Payload, VehicleParams, WheelInput};
 
 /// External force `f_e` and torque `tau_e` of `eq1` (positive values decelerate).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

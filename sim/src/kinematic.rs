@@ -14,10 +14,10 @@
 //! duration plus [`SimSettings::settle_s`]:
 //!
 //! * position error `|p(t) - r(t)|` against the time-indexed reference `r(t)` of
-//!   [`Trajectory::sample_at`](crate::planning::velocity::Trajectory::sample_at) (e_max,
+//!   [`Trajectory::sample_at`](agv_controllers::planning::velocity::Trajectory::sample_at) (e_max,
 //!   e_mean, e_rmse);
 //! * cross-track error: the distance from `p(t)` to the reference polyline
-//!   ([`cross_track_error`](crate::geometry::cross_track_error));
+//!   ([`cross_track_error`](agv_controllers::geometry::cross_track_error));
 //!
 //! and goals and the driven path as [`RunScorer`] scores them, the same as for the hierarchy
 //! ([`super::hierarchy`]).
@@ -25,10 +25,10 @@
 use super::metrics::{ErrorStats, GoalCheck, RunScorer};
 use super::noise::LocalisationNoise;
 use super::SimError;
-use crate::control::pose_filter::VelocityResponse;
-use crate::control::tracker::Tracker;
-use crate::geometry::Pose;
-use crate::planning::map::InflatedGrid;
+use agv_controllers::control::pose_filter::VelocityResponse;
+use agv_controllers::control::tracker::Tracker;
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::map::InflatedGrid;
 use agv_runtime::limits::KinematicLimits;
 use agv_runtime::setting::{at_least_one, non_negative, positive, BadSetting};
 

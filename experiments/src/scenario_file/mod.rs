@@ -1,6 +1,6 @@
 //! Scenario files (TOML): a map, waypoints, the vehicle, its limits, the controller, the load
-//! and the noise, read into a [`Scenario`] that [`crate::planning::route::plan_route`],
-//! [`crate::experiments::table1::run_scheme`] and [`crate::sim::hierarchy::run_hierarchy_with`]
+//! and the noise, read into a [`Scenario`] that [`agv_controllers::planning::route::plan_route`],
+//! [`crate::table1::run_scheme`] and [`agv_sim::hierarchy::run_hierarchy_with`]
 //! run.
 //!
 //! ```toml
@@ -78,13 +78,13 @@ pub use schema::{
 };
 
 use super::table1::ScenarioSettings;
-use crate::geometry::Pose;
-use crate::planning::map::{MapError, OccupancyGrid};
-use crate::planning::route::{plan_route, PlannedRoute, RouteError};
-use crate::planning::warehouse;
-use crate::sim::faults::{Fault, FaultError};
-use crate::sim::hierarchy::HierarchySettings;
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::map::{MapError, OccupancyGrid};
+use agv_controllers::planning::route::{plan_route, PlannedRoute, RouteError};
+use agv_controllers::planning::warehouse;
 use agv_runtime::setting::BadSetting;
+use agv_sim::faults::{Fault, FaultError};
+use agv_sim::hierarchy::HierarchySettings;
 use std::path::{Path, PathBuf};
 
 /// The only high-level rate the controllers are built for (Hz).
@@ -103,7 +103,7 @@ pub enum ScenarioFileError {
     },
     /// Larger than a scenario file may be, or not text.
     #[error(transparent)]
-    Read(crate::files::ReadError),
+    Read(agv_controllers::files::ReadError),
     /// Not TOML.
     #[error("line {line}: {message}")]
     Syntax {
@@ -251,13 +251,14 @@ impl Scenario {
     /// [`ScenarioFileError`].
     pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioFileError> {
         let path = path.as_ref();
-        let text = crate::files::read_text_bounded(path, MAX_SCENARIO_BYTES, "scenario file")
-            .map_err(|e| match e {
-                crate::files::ReadError::Io { path, source } => {
-                    ScenarioFileError::Io { path, source }
-                }
-                e => ScenarioFileError::Read(e),
-            })?;
+        let text =
+            agv_controllers::files::read_text_bounded(path, MAX_SCENARIO_BYTES, "scenario file")
+                .map_err(|e| match e {
+                    agv_controllers::files::ReadError::Io { path, source } => {
+                        ScenarioFileError::Io { path, source }
+                    }
+                    e => ScenarioFileError::Read(e),
+                })?;
         let file = ScenarioFile::parse(&text)?;
         let base = path.parent().unwrap_or(Path::new(""));
         let stem = path

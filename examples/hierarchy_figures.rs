@@ -1,11 +1,11 @@
 //! The figures behind the bounds of `tests/sim/hierarchy.rs`: the hierarchy on the paper's
 //! scenario at 0 kg, 60 kg and in case 2, seed 1.
 //!
-//! `cargo run --release -p agv-controllers --example hierarchy_figures`
+//! `cargo run --release --example hierarchy_figures`
 
-use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
-use agv_controllers::sim::hierarchy::run_hierarchy;
-use agv_controllers::sim::load::Load;
+use agv_experiments::table1::{plan_paper, ScenarioSettings};
+use agv_sim::hierarchy::run_hierarchy;
+use agv_sim::load::Load;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plan = plan_paper(&ScenarioSettings::plain().lag_aware())?;

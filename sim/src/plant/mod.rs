@@ -12,10 +12,10 @@
 //! measurement noise on `v` and `omega`. Integrated by RK4 (1 kHz by default) between the
 //! samples of a zero-order-hold controller ([`Plant::advance`]).
 //!
-//! The vehicle's own types ([`VehicleParams`](crate::vehicle::VehicleParams),
-//! [`MotorParams`](crate::vehicle::MotorParams), [`Payload`](crate::vehicle::Payload),
-//! [`Actuation`](crate::vehicle::Actuation), [`WheelInput`](crate::vehicle::WheelInput)) live
-//! in [`crate::vehicle`], which a controller may name; this module is the simulation around
+//! The vehicle's own types ([`VehicleParams`](agv_runtime::vehicle::VehicleParams),
+//! [`MotorParams`](agv_runtime::vehicle::MotorParams), [`Payload`](agv_runtime::vehicle::Payload),
+//! [`Actuation`](agv_runtime::vehicle::Actuation), [`WheelInput`](agv_runtime::vehicle::WheelInput)) live
+//! in [`agv_runtime::vehicle`], which a controller may name; this module is the simulation around
 //! them.
 
 mod integrate;

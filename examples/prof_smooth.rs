@@ -1,6 +1,6 @@
 //! Where the time of `smooth_free` on the anchors' path goes: per window SQP and QP
 //! iterations and wall time, and the cost of one model update and one QP iteration.
-//! `cargo run --release -p agv-controllers --example prof_smooth`
+//! `cargo run --release --example prof_smooth`
 
 use agv_controllers::planning::smoothing::{
     anchor_rough_path, path_reference, smooth_free, SmoothingSettings,
@@ -180,7 +180,7 @@ fn on_map() {
     use agv_controllers::planning::astar;
     use agv_controllers::planning::smoothing::{smooth_on_map, SmoothStatus};
     use agv_controllers::planning::warehouse;
-    use agv_controllers::testing::random_pairs;
+    use agv_experiments::testing::random_pairs;
     let grid = warehouse::paper_map()
         .inflate(warehouse::PAPER_INFLATION_M)
         .unwrap();

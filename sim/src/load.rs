@@ -1,7 +1,7 @@
 //! What the simulated vehicle carries ([`Load`]): a payload, the RESO experiment's case 2, or
 //! a payload with a constant external force and torque, and the plant that makes of it.
 
-use agv_runtime::plant::{Disturbance, NoiseSettings, PlantSettings};
+use crate::plant::{Disturbance, NoiseSettings, PlantSettings};
 use agv_runtime::vehicle::{Payload, VehicleParams};
 
 /// Plant RK4 step (s): 1 kHz.

@@ -1,7 +1,7 @@
 //! Seeded localisation noise on the pose a controller is given.
 //!
 //! This generator and the plant's velocity noise
-//! ([`agv_runtime::plant::GaussianNoise`]) stay two: both are Box-Muller on a `ChaCha8Rng`,
+//! ([`crate::plant::GaussianNoise`]) stay two: both are Box-Muller on a `ChaCha8Rng`,
 //! but they draw different streams (this one takes `1 - U[0, 1)` for the radius, computes
 //! both normals of a pair and discards one of every second pair; the plant's takes
 //! `(k + 1) 2^-53` and keeps the spare), and the default run's outputs depend on both streams

@@ -3,9 +3,9 @@
 //! whole tracking score of a run ([`RunScorer`]: position error against the time-indexed
 //! reference, cross-track error, goals, and the driven path against a grid).
 
-use crate::geometry::{cross_track_error, wrap_angle, Pose};
-use crate::planning::map::InflatedGrid;
-use crate::planning::velocity::{Trajectory, TrajectorySample};
+use agv_controllers::geometry::{cross_track_error, wrap_angle, Pose};
+use agv_controllers::planning::map::InflatedGrid;
+use agv_controllers::planning::velocity::{Trajectory, TrajectorySample};
 
 /// Largest, mean and root mean square of the magnitudes `|e|` of a series of errors.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -28,14 +28,14 @@
 use super::hierarchy::{Hierarchy, HierarchySettings};
 use super::noise::LocalisationNoise;
 use super::SimError;
-use crate::control::hierarchy::{PoseMeasurement, HIGH_TICK_S, LOW_TICKS, LOW_TICK_S};
-use crate::control::obstacles::ObstacleBox;
-use crate::control::supervisor::{StopReason, SupervisorState, Transition};
-use crate::control::tracker::Tracker;
-use crate::geometry::Pose;
-use crate::planning::route::{plan_around, PlannedRoute};
-use crate::planning::velocity::Trajectory;
-use agv_runtime::plant::Disturbance;
+use crate::plant::Disturbance;
+use agv_controllers::control::hierarchy::{PoseMeasurement, HIGH_TICK_S, LOW_TICKS, LOW_TICK_S};
+use agv_controllers::control::obstacles::ObstacleBox;
+use agv_controllers::control::supervisor::{StopReason, SupervisorState, Transition};
+use agv_controllers::control::tracker::Tracker;
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::route::{plan_around, PlannedRoute};
+use agv_controllers::planning::velocity::Trajectory;
 use agv_runtime::vehicle::{Payload, WheelInput};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -751,9 +751,9 @@ pub const MAX_EXTRA_S: f64 = 60.0;
 /// stays stopped.
 ///
 /// [`HierarchyController::needs_route`]:
-///     crate::control::hierarchy::HierarchyController::needs_route
+///     agv_controllers::control::hierarchy::HierarchyController::needs_route
 /// [`HierarchyController::set_reference_from`]:
-///     crate::control::hierarchy::HierarchyController::set_reference_from
+///     agv_controllers::control::hierarchy::HierarchyController::set_reference_from
 ///
 /// # Errors
 /// [`SimError`] for bad settings or faults.

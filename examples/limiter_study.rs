@@ -2,11 +2,11 @@
 //! voltages; paper's task, seed 1) with the payload-adaptive `b0` and the speed limiter each
 //! off and on: e_max and the true vehicle's peaks at 1 kHz against the limits.
 //!
-//! `cargo run --release -p agv-controllers --example limiter_study`
+//! `cargo run --release --example limiter_study`
 
-use agv_controllers::experiments::table1::{plan_paper, ScenarioSettings};
-use agv_controllers::sim::hierarchy::{run_hierarchy_with, HierarchySettings};
-use agv_controllers::sim::load::Load;
+use agv_experiments::table1::{plan_paper, ScenarioSettings};
+use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
+use agv_sim::load::Load;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let plan = plan_paper(&ScenarioSettings::default())?;

@@ -24,16 +24,16 @@ use super::load::Load;
 use super::metrics::{ErrorStats, GoalCheck, RunScorer};
 use super::noise::LocalisationNoise;
 use super::SimError;
-use crate::control::hierarchy::{
+use crate::plant::{NoiseSettings, Plant, PlantSettings, VehicleState};
+use agv_controllers::control::hierarchy::{
     HierarchyController, HierarchyControllerSettings, PoseMeasurement, VelocityCommand,
     VelocityMeasurement, WheelCommand, HIGH_TICK_S, LOW_TICKS, LOW_TICK_S,
 };
-use crate::control::obstacles::MAX_OBSTACLES;
-use crate::control::tracker::Tracker as _;
-use crate::geometry::Pose;
-use crate::planning::route::PlannedRoute;
-use crate::planning::velocity::Trajectory;
-use agv_runtime::plant::{NoiseSettings, Plant, PlantSettings, VehicleState};
+use agv_controllers::control::obstacles::MAX_OBSTACLES;
+use agv_controllers::control::tracker::Tracker as _;
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::route::PlannedRoute;
+use agv_controllers::planning::velocity::Trajectory;
 use agv_runtime::setting::{non_negative, positive, BadSetting};
 
 /// Settings of [`Hierarchy`] and [`run_hierarchy_with`]: the controller, and the world around
@@ -379,7 +379,7 @@ pub struct HierarchyReport {
     pub seed: u64,
     /// Position error of the true pose against the time-indexed reference, at 100 Hz (m).
     pub position: ErrorStats,
-    /// Cross-track error (m), as [`cross_track_error`](crate::geometry::cross_track_error).
+    /// Cross-track error (m), as [`cross_track_error`](agv_controllers::geometry::cross_track_error).
     pub cross_track: ErrorStats,
     /// Every pose of the plan after the first as a goal (B and C for the paper's task).
     pub goals: Vec<GoalCheck>,

@@ -35,9 +35,9 @@
 
 use super::scenario_file::Scenario;
 use super::table1::{run_scheme, BaselineSettings, ScenarioError, ScenarioSettings, Scheme};
-use crate::control::pid::PidGains;
-use crate::geometry::Pose;
-use crate::planning::route::PlannedRoute;
+use agv_controllers::control::pid::PidGains;
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::route::PlannedRoute;
 
 /// A baseline of Table I.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

@@ -3,8 +3,8 @@
 //! A velocity command `(v_r, omega_r)` at 20 Hz (piecewise constant,
 //! [`CommandProfile::mpc_like`](super::command_profile::CommandProfile::mpc_like)) is tracked at
 //! 100 Hz by the RESO controller ([`agv_runtime::observer::ResoController`]) and by the PID
-//! baseline ([`crate::control::pid::VelocityPid`]) on the plant of `eq1`
-//! ([`agv_runtime::plant::Plant`], RK4 at 1 kHz, seeded noise; [`super::harness`]), in two
+//! baseline ([`agv_controllers::control::pid::VelocityPid`]) on the plant of `eq1`
+//! ([`agv_sim::plant::Plant`], RK4 at 1 kHz, seeded noise; [`super::harness`]), in two
 //! cases:
 //!
 //! * case 1: no payload, no disturbance;
@@ -21,12 +21,12 @@ use super::harness::{
 };
 use super::pid_tuning::{tune_pid, Channel, PidSpec, TunedPid};
 use super::DynamicsError;
-use crate::control::pid::PidGains;
-use crate::sim::load::Load;
+use agv_controllers::control::pid::PidGains;
 use agv_runtime::observer::{PayloadAdaptation, ResoSettings};
-use agv_runtime::plant::{NoiseSettings, PlantSettings};
 use agv_runtime::setting::{non_negative, positive, BadSetting};
 use agv_runtime::vehicle::VehicleParams;
+use agv_sim::load::Load;
+use agv_sim::plant::{NoiseSettings, PlantSettings};
 
 /// The two cases of the paper's comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,7 +1,7 @@
 //! Table I (`tab:tracking_error`, paper Section V.A): the three tracking schemes on the
 //! kinematic simulator, on the paper's scenario (Fig. 3, `Fig_sim_scenario`: A to B, then back
 //! to C with set headings, on the project's own warehouse map, [`plan_paper`]) or any planned
-//! route ([`crate::planning::route`]; scenario files: [`super::scenario_file`]).
+//! route ([`agv_controllers::planning::route`]; scenario files: [`super::scenario_file`]).
 //!
 //! | scheme | reference | tracker |
 //! |---|---|---|
@@ -21,20 +21,20 @@
 //!   values `agv tune-baselines` found on the tuning scenario
 //!   ([`super::baseline_tuning`]). MPC + MPC is the same as in `lag_aware`.
 //!
-//! [`constant_speed_trajectory`]: crate::planning::constant_speed::constant_speed_trajectory
+//! [`constant_speed_trajectory`]: agv_controllers::planning::constant_speed::constant_speed_trajectory
 
-use crate::control::pid::PidGains;
-use crate::control::pid_tracker::{PidTracker, PidTrackingSettings};
-use crate::control::pose_filter::PoseFilter;
-use crate::control::tracker::{TrackCommand, Tracker};
-use crate::control::tracking::{TrackingError, TrackingMpc, TrackingSettings};
-use crate::planning::constant_speed::{constant_speed_trajectory, ConstantSpeedSettings};
-use crate::planning::route::{plan_route, PlannedRoute, RouteError, RouteSettings};
-use crate::planning::velocity::{Trajectory, TrajectoryError};
-use crate::planning::warehouse;
-use crate::sim::kinematic::{simulate, RunReport, SimSettings};
-use crate::sim::SimError;
+use agv_controllers::control::pid::PidGains;
+use agv_controllers::control::pid_tracker::{PidTracker, PidTrackingSettings};
+use agv_controllers::control::pose_filter::PoseFilter;
+use agv_controllers::control::tracker::{TrackCommand, Tracker};
+use agv_controllers::control::tracking::{TrackingError, TrackingMpc, TrackingSettings};
+use agv_controllers::planning::constant_speed::{constant_speed_trajectory, ConstantSpeedSettings};
+use agv_controllers::planning::route::{plan_route, PlannedRoute, RouteError, RouteSettings};
+use agv_controllers::planning::velocity::{Trajectory, TrajectoryError};
+use agv_controllers::planning::warehouse;
 use agv_runtime::setting::BadSetting;
+use agv_sim::kinematic::{simulate, RunReport, SimSettings};
+use agv_sim::SimError;
 
 /// The schemes of Table I.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

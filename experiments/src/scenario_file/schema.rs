@@ -40,7 +40,7 @@ pub struct ScenarioFile {
 }
 
 /// One `[[faults]]` entry: `kind` and `at` (s), and the keys of its kind
-/// ([`crate::sim::faults`]); a key its kind does not take is refused.
+/// ([`agv_sim::faults`]); a key its kind does not take is refused.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FaultEntry {
@@ -80,7 +80,7 @@ pub struct FaultEntry {
 }
 
 impl FaultEntry {
-    /// The entry as `KIND@T[,KEY=VALUE...]`, for [`crate::sim::faults::Fault::parse`].
+    /// The entry as `KIND@T[,KEY=VALUE...]`, for [`agv_sim::faults::Fault::parse`].
     pub fn text(&self) -> String {
         let mut s = format!("{}@{}", self.kind, self.at);
         let numbers = [
@@ -111,8 +111,8 @@ impl FaultEntry {
 }
 
 /// `[baselines]`: the baselines' own parts of Table I at the values `agv tune-baselines`
-/// found ([`BaselineSettings`](crate::experiments::table1::BaselineSettings)); every key
-/// defaults to [`BaselineSettings::TUNED`](crate::experiments::table1::BaselineSettings::TUNED).
+/// found ([`BaselineSettings`](crate::table1::BaselineSettings)); every key
+/// defaults to [`BaselineSettings::TUNED`](crate::table1::BaselineSettings::TUNED).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaselinesSection {
@@ -162,12 +162,12 @@ pub struct AstarBaselineSection {
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MapSection {
-    /// A built-in map: `"paper"` ([`paper_map`](crate::planning::warehouse::paper_map)).
+    /// A built-in map: `"paper"` ([`paper_map`](agv_controllers::planning::warehouse::paper_map)).
     pub builtin: Option<BuiltinMap>,
     /// A ROS map_server YAML file, relative to the scenario file's directory.
     pub file: Option<String>,
     /// Inflation radius of the planning grid (m). Default
-    /// [`PAPER_INFLATION_M`](crate::planning::warehouse::PAPER_INFLATION_M).
+    /// [`PAPER_INFLATION_M`](agv_controllers::planning::warehouse::PAPER_INFLATION_M).
     pub inflation_radius: Option<f64>,
     /// Robot radius (m): the footprint grid (collision checks) is the map inflated by this
     /// plus a cell's half-diagonal. Default 0.3.
@@ -178,7 +178,7 @@ pub struct MapSection {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BuiltinMap {
-    /// [`paper_map`](crate::planning::warehouse::paper_map).
+    /// [`paper_map`](agv_controllers::planning::warehouse::paper_map).
     Paper,
 }
 
@@ -270,7 +270,7 @@ pub enum ActuationKey {
     /// Wheel torques ([`agv_runtime::vehicle::Actuation::Torque`]).
     Torque,
     /// Motor voltages through the DC motors
-    /// ([`HierarchySettings::with_motors`](crate::sim::hierarchy::HierarchySettings::with_motors)).
+    /// ([`HierarchySettings::with_motors`](agv_sim::hierarchy::HierarchySettings::with_motors)).
     Voltage,
 }
 
@@ -279,7 +279,7 @@ pub enum ActuationKey {
 #[serde(deny_unknown_fields)]
 pub struct LoadSection {
     /// Case of the RESO experiment: 1 (empty) or 2
-    /// ([`Load::Case2`](crate::sim::load::Load::Case2)); excludes the others.
+    /// ([`Load::Case2`](agv_sim::load::Load::Case2)); excludes the others.
     pub case: Option<u32>,
     /// Payload (kg). Default 0.
     pub payload_kg: Option<f64>,

@@ -5,12 +5,12 @@
 
 use super::command_profile::CommandProfile;
 use super::DynamicsError;
-use crate::control::pid::{PidGains, PidSettings, VelocityPid};
-use crate::sim::metrics::{ErrorAccumulator, ErrorStats};
+use agv_controllers::control::pid::{PidGains, PidSettings, VelocityPid};
 use agv_runtime::observer::{ResoController, ResoSettings};
-use agv_runtime::plant::{Plant, PlantSettings};
 use agv_runtime::setting::BadSetting;
 use agv_runtime::vehicle::{Payload, WheelInput};
+use agv_sim::metrics::{ErrorAccumulator, ErrorStats};
+use agv_sim::plant::{Plant, PlantSettings};
 
 /// Tracking result of one controller on one case.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

@@ -4,9 +4,9 @@
 //! that grow without changing character for the scaling benchmarks ([`shelf_map`],
 //! [`aisle_loop_corners`], [`loop_tour`]).
 
-use crate::geometry::Pose;
-use crate::planning::astar::{largest_component, PlanError, Planner};
-use crate::planning::map::{InflatedGrid, OccupancyGrid};
+use agv_controllers::geometry::Pose;
+use agv_controllers::planning::astar::{largest_component, PlanError, Planner};
+use agv_controllers::planning::map::{InflatedGrid, OccupancyGrid};
 use agv_runtime::nmpc::unicycle_step;
 
 /// The anchors' tracking problem (../shared/anchors/common.py) at any horizon: a circular-arc
@@ -102,8 +102,8 @@ pub fn tracking_qp(h: usize, corridor: bool) -> agv_runtime::solver::DenseQp {
     let mx = if corridor { 4 } else { 0 };
     let mut qp = DualQpSolver::<3, 2>::with_state_rows(
         h,
-        crate::solvers::UnicycleDual20::default_weights(),
-        &crate::solvers::paper_input_set(h),
+        agv_controllers::solvers::UnicycleDual20::default_weights(),
+        &agv_controllers::solvers::paper_input_set(h),
         mx,
         DualSettings::default(),
     )
@@ -139,10 +139,10 @@ pub fn tracking_qp(h: usize, corridor: bool) -> agv_runtime::solver::DenseQp {
 /// # Panics
 /// When the paper's scenario does not plan (it does).
 pub fn tracking_sequence(count: usize, lead: usize) -> Vec<agv_runtime::solver::DenseQp> {
-    use crate::control::tracker::{TrackCommand, Tracker};
-    use crate::control::tracking::TrackingMpc;
-    use crate::experiments::table1::{plan_paper, ScenarioSettings};
-    use crate::planning::velocity::Trajectory;
+    use crate::table1::{plan_paper, ScenarioSettings};
+    use agv_controllers::control::tracker::{TrackCommand, Tracker};
+    use agv_controllers::control::tracking::TrackingMpc;
+    use agv_controllers::planning::velocity::Trajectory;
     struct Recording {
         mpc: TrackingMpc,
         tick: usize,
@@ -185,7 +185,7 @@ pub fn tracking_sequence(count: usize, lead: usize) -> Vec<agv_runtime::solver::
         qps: Vec::with_capacity(count),
     };
     let goals = plan.poses.get(1..).unwrap_or(&[]);
-    crate::sim::kinematic::simulate(
+    agv_sim::kinematic::simulate(
         &mut rec,
         goals,
         Some(&plan.footprint),

@@ -2,10 +2,10 @@
 //! paper's PID to its specification: zero overshoot and a 0.2 s rise time (Section V).
 
 use super::DynamicsError;
-use crate::control::pid::{Pid, PidGains, PidSettings};
-use agv_runtime::plant::{Plant, PlantSettings};
+use agv_controllers::control::pid::{Pid, PidGains, PidSettings};
 use agv_runtime::setting::BadSetting;
 use agv_runtime::vehicle::{VehicleParams, WheelInput};
+use agv_sim::plant::{Plant, PlantSettings};
 
 /// The PID tuning target: the paper's "overshoot of zero and a rise time of 0.2 seconds".
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,13 +1,24 @@
-//! Simulation: the controllers against simulated vehicles, scored the same way.
+//! # agv-sim
 //!
+//! The controllers of `agv-controllers` against simulated vehicles, scored the same way. What
+//! runs on a vehicle never depends on this crate.
+//!
+//! * [`plant`]: the vehicle of `eq1`: payload, disturbances, wheel limits, DC motors, RK4 and
+//!   measurement noise.
 //! * [`kinematic`]: the kinematic simulator of Table I (held commands, first-order velocity
-//!   response, localisation noise) for any [`Tracker`](crate::control::tracker::Tracker).
-//! * [`hierarchy`]: the [`HierarchyController`](crate::control::hierarchy::HierarchyController)
-//!   on the plant of `eq1` ([`agv_runtime::plant`]) with localisation and encoder noise.
+//!   response, localisation noise) for any `Tracker` of `agv_controllers::control::tracker`.
+//! * [`hierarchy`]: the `HierarchyController` of `agv_controllers::control::hierarchy` on the
+//!   plant with localisation and encoder noise.
 //! * [`faults`]: faults injected around the controller during a hierarchy run.
 //! * [`load`]: what the simulated vehicle carries.
 //! * [`metrics`]: error statistics, goal checks and the score of a run, for both simulators.
 //! * [`noise`]: the seeded localisation noise.
+//!
+//! | label | what | module |
+//! |---|---|---|
+//! | `eq1` | the vehicle (kinematics and dynamics) | [`plant`], [`load`] |
+//! | `Fig_exp_ADRC0`, `Fig_exp_ADRC60`, `Fig_exp_error` | the hierarchy at 0 and 60 kg | [`hierarchy`] |
+#![deny(missing_docs)]
 
 pub mod faults;
 pub mod hierarchy;
@@ -15,8 +26,9 @@ pub mod kinematic;
 pub mod load;
 pub mod metrics;
 pub mod noise;
+pub mod plant;
 
-use crate::control::hierarchy::HierarchyError;
+use agv_controllers::control::hierarchy::HierarchyError;
 use agv_runtime::setting::BadSetting;
 
 /// Why a simulation could not run.
@@ -35,7 +47,7 @@ pub enum SimError {
     #[error("fault: {0}")]
     Fault(String),
     /// The velocity planner could not time the reference
-    /// ([`crate::control::hierarchy::HierarchyControllerSettings::cruise_fraction`]).
+    /// ([`agv_controllers::control::hierarchy::HierarchyControllerSettings::cruise_fraction`]).
     #[error("reference: {0}")]
-    Reference(#[from] crate::planning::velocity::VelocityError),
+    Reference(#[from] agv_controllers::planning::velocity::VelocityError),
 }

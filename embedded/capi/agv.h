@@ -77,11 +77,12 @@ typedef struct {
   double m_v;
   // Output bound of the `omega` channel (`M_omega`).
   double m_omega;
-  // Per-wheel output limit (N m or V). Replaced by the vehicle's limit in a controller.
+  // Per-wheel output limit (N m or V). In a controller: at most the vehicle's limit,
+  // infinity for that limit.
   double wheel_output_max;
-  // Step (s). Replaced by 0.01 in a controller.
+  // Step (s). In a controller: 0.01 (others are a bad setting).
   double dt_s;
-  // Period of the velocity commands (s). Replaced by 0.05 in a controller.
+  // Period of the velocity commands (s). In a controller: 0.05 (others are a bad setting).
   double command_period_s;
 } AgvResoSettings;
 

@@ -20,14 +20,32 @@
 use super::map::{Cell, InflatedGrid};
 use crate::geometry::Pose;
 
+/// Which end of a search a pose is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Endpoint {
+    /// The start.
+    Start,
+    /// The goal.
+    Goal,
+}
+
+impl std::fmt::Display for Endpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Endpoint::Start => "start",
+            Endpoint::Goal => "goal",
+        })
+    }
+}
+
 /// Why no path was found.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 pub enum PlanError {
     /// The start or goal pose has a non-finite component.
     #[error("the {which} pose is not finite")]
     NonFinitePose {
-        /// `"start"` or `"goal"`.
-        which: &'static str,
+        /// The start or the goal.
+        which: Endpoint,
     },
     /// The start lies outside the map.
     #[error("start ({x}, {y}) lies outside the map")]
@@ -206,8 +224,8 @@ struct Node {
 
 const SQRT2: f64 = std::f64::consts::SQRT_2;
 
-fn endpoint(grid: &InflatedGrid, pose: Pose, which: &'static str) -> Result<Cell, PlanError> {
-    let start = which == "start";
+fn endpoint(grid: &InflatedGrid, pose: Pose, which: Endpoint) -> Result<Cell, PlanError> {
+    let start = which == Endpoint::Start;
     if !pose.is_finite() {
         return Err(PlanError::NonFinitePose { which });
     }
@@ -246,8 +264,8 @@ impl Planner {
         start: Pose,
         goal: Pose,
     ) -> Result<Path, PlanError> {
-        let s = endpoint(grid, start, "start")?;
-        let t = endpoint(grid, goal, "goal")?;
+        let s = endpoint(grid, start, Endpoint::Start)?;
+        let t = endpoint(grid, goal, Endpoint::Goal)?;
         let (w, h) = (grid.width(), grid.height());
         // Padded layout: one blocked ring, so neighbours need no bound checks.
         let pw = w + 2;
@@ -513,7 +531,9 @@ mod tests {
         ));
         assert!(matches!(
             plan(&g, Pose::new(f64::NAN, 0.5, 0.0), ok),
-            Err(PlanError::NonFinitePose { which: "start" })
+            Err(PlanError::NonFinitePose {
+                which: Endpoint::Start
+            })
         ));
         let walled = grid(&[".#.", ".#.", ".#."]);
         assert!(matches!(

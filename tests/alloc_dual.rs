@@ -39,9 +39,7 @@ fn a_thousand_setup_and_solve_cycles_allocate_nothing() {
             }
         };
         solved += qp.solve(s, start).is_usable_count();
-        let _ = s.solve_timed(&qp.q, &qp.lb, &qp.ub, &qp.h, &qp.b, Start::Hot, &mut || {
-            false
-        });
+        let _ = s.solve_timed(qp.data(), Start::Hot, &mut || false);
         let _ = qp.kkt(s);
         if k == 1 {
             let _ = infeasible.solve(s, Start::Cold);

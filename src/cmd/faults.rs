@@ -36,7 +36,7 @@ mpc_iteration_cap (for, iterations); mpc_failure (ticks); obstacle (m ahead, siz
 pub struct Args {
     /// Scenario: `paper` or a TOML scenario file (its load is replaced by the campaign's).
     #[arg(long, default_value = "paper")]
-    pub scenario: String,
+    pub scenario: super::ScenarioArg,
     /// Noise seeds per fault and load (seeds 1..=N), 1 ..= 100; at most 600 runs in all
     /// (the campaign's 20 faults: `--seeds` up to 10).
     #[arg(long, default_value_t = 1)]
@@ -318,7 +318,7 @@ fn write_outputs(a: &Args, rows: &[Row]) -> Result<(), CliError> {
             md,
             "Command: `agv faults --seeds {}{}{}`. e_max from 2 s after the return to tracking.\n",
             a.seeds,
-            if a.scenario == "paper" {
+            if a.scenario == super::ScenarioArg::Paper {
                 String::new()
             } else {
                 format!(" --scenario {}", a.scenario)

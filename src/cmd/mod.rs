@@ -55,23 +55,64 @@ pub fn write_file(
     output::write_atomic(&dir.join(name), f)
 }
 
-/// The scenario a `--scenario` argument names: `paper` (the paper's task on the built-in map)
-/// or a TOML scenario file.
+/// What a `--scenario` argument names: `paper` (the paper's task on the built-in map),
+/// `tuning` (the baselines' tuning task, `scenarios/tuning.toml` built in) or a TOML scenario
+/// file. Parsed once, by clap.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ScenarioArg {
+    /// The paper's task on the built-in map.
+    Paper,
+    /// The built-in tuning task.
+    Tuning,
+    /// A scenario file.
+    File(std::path::PathBuf),
+}
+
+impl std::str::FromStr for ScenarioArg {
+    type Err = String;
+
+    fn from_str(name: &str) -> Result<Self, Self::Err> {
+        match name {
+            "paper" => return Ok(ScenarioArg::Paper),
+            "tuning" => return Ok(ScenarioArg::Tuning),
+            _ => {}
+        }
+        let path = std::path::Path::new(name);
+        if name.ends_with(".toml") || path.is_file() {
+            Ok(ScenarioArg::File(path.to_path_buf()))
+        } else {
+            Err(format!(
+                "{name}: unknown (known: paper, tuning, or a .toml scenario file)"
+            ))
+        }
+    }
+}
+
+impl std::fmt::Display for ScenarioArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScenarioArg::Paper => f.write_str("paper"),
+            ScenarioArg::Tuning => f.write_str("tuning"),
+            ScenarioArg::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+/// The scenario a `--scenario` argument names.
 ///
 /// # Errors
-/// [`CliError::Input`] naming the argument: neither `paper` nor a file, or a bad file.
-pub fn scenario_arg(name: &str) -> Result<agv_experiments::scenario_file::Scenario, CliError> {
+/// [`CliError::Input`] naming the argument for a bad file.
+pub fn scenario_arg(
+    arg: &ScenarioArg,
+) -> Result<agv_experiments::scenario_file::Scenario, CliError> {
     use agv_experiments::scenario_file::Scenario;
-    if name == "paper" {
-        return Ok(Scenario::paper());
+    match arg {
+        ScenarioArg::Paper => Ok(Scenario::paper()),
+        ScenarioArg::Tuning => Ok(agv_experiments::baseline_tuning::tuning_scenario()),
+        ScenarioArg::File(path) => {
+            Scenario::load(path).map_err(|e| CliError::Input(format!("--scenario {arg}: {e}")))
+        }
     }
-    let path = std::path::Path::new(name);
-    if !(name.ends_with(".toml") || path.is_file()) {
-        return Err(CliError::Input(format!(
-            "--scenario {name}: unknown (known: paper, or a .toml scenario file)"
-        )));
-    }
-    Scenario::load(path).map_err(|e| CliError::Input(format!("--scenario {name}: {e}")))
 }
 
 /// `f` over `items` on `jobs` threads (rayon; default one per core), in the items' order.

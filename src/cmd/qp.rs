@@ -304,7 +304,17 @@ fn solve_dual(p: &Problem, max_iter: usize, repeats: usize) -> Result<QpResult, 
     qp.set_hessian(&p.p).map_err(setup_error)?;
     let solve = |qp: &mut DualQp<f64, Vec<f64>, Vec<u16>>| {
         let mut expired = deadline(Instant::now());
-        qp.solve_timed(&p.q, &p.lb, &p.ub, &p.h, &p.b, Start::Cold, &mut expired)
+        qp.solve_timed(
+            agv_runtime::solver::dual::Data {
+                q: &p.q,
+                lb: &p.lb,
+                ub: &p.ub,
+                h: &p.h,
+                b: &p.b,
+            },
+            Start::Cold,
+            &mut expired,
+        )
     };
     let info = solve(&mut qp);
     // The factorisations of this problem's solve (the timing below repeats the set-up).

@@ -62,7 +62,7 @@ pub struct Args {
     /// Scenario: `paper` (Fig. 3 on the built-in warehouse map) or a TOML scenario file
     /// (see scenarios/default.toml).
     #[arg(long, default_value = "paper")]
-    pub scenario: String,
+    pub scenario: super::ScenarioArg,
     /// Seed of the noise; overrides a scenario file's `seed` (default 1).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -96,8 +96,8 @@ fn planning_error(e: RouteError) -> CliError {
 }
 
 /// The scenario named by `--scenario` and the loads of its hierarchy runs.
-fn scenario_of(name: &str) -> Result<(Scenario, Vec<Load>), CliError> {
-    if name == "paper" {
+fn scenario_of(name: &super::ScenarioArg) -> Result<(Scenario, Vec<Load>), CliError> {
+    if *name == super::ScenarioArg::Paper {
         // The paper's scenario: the hierarchy with no payload, 60 kg, and case 2.
         let loads = vec![
             Load::Payload { mass_kg: 0.0 },

@@ -45,7 +45,7 @@ pub struct Args {
     /// Scenario: `paper` (the task A -> B -> C on the built-in map) or a TOML scenario file
     /// (its map, waypoints, vehicle, controller and noise; its load is replaced by the sweep's).
     #[arg(long, default_value = "paper")]
-    pub scenario: String,
+    pub scenario: super::ScenarioArg,
     /// Payload masses (kg), comma-separated, each within 0 ..= 3 times the vehicle's mass.
     #[arg(
         long,
@@ -307,7 +307,7 @@ fn write_outputs(a: &Args, drive: &str, runs: &[Run]) -> Result<(), CliError> {
                 "e_max": {"mean": mx, "max": mxx}, "e_mean": {"mean": mn, "max": mnx}, "goals_reached": ok}));
         }
     }
-    let summary = json!({"scenario": a.scenario, "drive": drive, "seeds": a.seeds, "groups": groups,
+    let summary = json!({"scenario": a.scenario.to_string(), "drive": drive, "seeds": a.seeds, "groups": groups,
         "all_goals_reached": runs.iter().all(|r| r.report.goals_reached()),
         "all_collision_free": runs.iter().all(|r| r.report.collision_free),
         "max_v": runs.iter().map(|r| r.report.max_velocity[0]).fold(0.0, f64::max),

@@ -24,7 +24,7 @@
 use super::output::say;
 use super::CliError;
 use agv_experiments::baseline_tuning::{
-    baselines_toml, tune, tuning_scenario, Baseline, Evaluation, Map, TuningError, TuningSettings,
+    baselines_toml, tune, Baseline, Evaluation, Map, TuningError, TuningSettings,
 };
 use serde_json::{json, Value};
 use std::io::Write as _;
@@ -41,7 +41,7 @@ pub struct Args {
     /// Scenario to tune on: `tuning` (the built-in tuning task, scenarios/tuning.toml),
     /// `paper`, or a TOML scenario file.
     #[arg(long, default_value = "tuning")]
-    pub scenario: String,
+    pub scenario: super::ScenarioArg,
     /// Threads (default one per core); the results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub jobs: Option<u16>,
@@ -78,11 +78,7 @@ fn evaluation_json(b: Baseline, s: &TuningSettings, e: &Evaluation) -> Value {
 /// unwritable output directory; [`CliError::Internal`] when a run fails.
 pub fn run(a: Args) -> Result<(), CliError> {
     let t_all = Instant::now();
-    let scenario = if a.scenario == "tuning" {
-        tuning_scenario()
-    } else {
-        super::scenario_arg(&a.scenario)?
-    };
+    let scenario = super::scenario_arg(&a.scenario)?;
     if let Some(out) = &a.out {
         super::output::prepare_dir(out, "--out")?;
     }

@@ -252,6 +252,21 @@ fn debug_window(k: usize, f: f64, what: &str, info: &NmpcInfo) {
 /// their corridors. The kept states are geometry: the velocity planner times the path afresh.
 const WINDOW_SLOWDOWNS: [f64; 4] = [1.0, 0.75, 0.5, 0.35];
 
+/// What [`run_windows`] smooths, and how.
+struct WindowRun<'a> {
+    /// The reference waypoints.
+    refs: &'a [[f64; 3]],
+    /// The step of each waypoint to the next (s).
+    dt: &'a [f64],
+    settings: &'a SmoothingSettings,
+    /// Each window starts from the previous one's shifted inputs.
+    warm_start: bool,
+    /// An infeasible window is solved again at the time scales of [`WINDOW_SLOWDOWNS`].
+    retry_slower: bool,
+    /// The run ends, returning `None`, at the first window that does not converge.
+    stop_unconverged: bool,
+}
+
 /// Runs Algorithm 1 over any unicycle NMPC whose QP has horizon 20. `set_corridor(nmpc, k,
 /// hk, on)` bounds the predicted states of the window at waypoint `k` (or lifts the bounds;
 /// the solver must then take state rows); with `retry_slower` a window whose QP is
@@ -261,15 +276,18 @@ const WINDOW_SLOWDOWNS: [f64; 4] = [1.0, 0.75, 0.5, 0.35];
 /// [`SolveStatus::Solved`].
 fn run_windows<S: LtvQp<3, 2, Real = f64>>(
     nmpc: &mut Nmpc<S>,
-    refs_all: &[[f64; 3]],
-    dt_all: &[f64],
-    settings: &SmoothingSettings,
-    warm_start: bool,
-    retry_slower: bool,
-    stop_unconverged: bool,
+    run: WindowRun<'_>,
     mut set_corridor: impl FnMut(&mut Nmpc<S>, usize, usize, bool) -> Result<(), SetupError>,
     mut after_window: impl FnMut(&Nmpc<S>, &NmpcInfo),
 ) -> Result<Option<SmoothedPath>, SmoothingError> {
+    let WindowRun {
+        refs: refs_all,
+        dt: dt_all,
+        settings,
+        warm_start,
+        retry_slower,
+        stop_unconverged,
+    } = run;
     let n = refs_all.len();
     let hu = settings.update_horizon;
     let mut states = vec![refs_all[0]];
@@ -403,18 +421,15 @@ pub fn smooth_free(
             ..NmpcSettings::default()
         },
     )?;
-    run_windows(
-        &mut nmpc,
-        &refs,
-        &dt,
+    let run = WindowRun {
+        refs: &refs,
+        dt: &dt,
         settings,
-        settings.warm_start,
-        false,
-        false,
-        |_, _, _, _| Ok(()),
-        |_, _| {},
-    )
-    .map(|s| s.expect("runs to the end"))
+        warm_start: settings.warm_start,
+        retry_slower: false,
+        stop_unconverged: false,
+    };
+    run_windows(&mut nmpc, run, |_, _, _, _| Ok(()), |_, _| {}).map(|s| s.expect("runs to the end"))
 }
 
 /// Algorithm 1 with corridor constraints from the inflated grid (the dual active set with 4
@@ -545,14 +560,17 @@ fn smooth_on_map_at(
         [0.0, -1.0, 0.0],
     ]; H];
     let mut bounds = [[f64::INFINITY; 4]; H];
+    let run = WindowRun {
+        refs: &refs,
+        dt: &dt,
+        settings,
+        warm_start: true,
+        retry_slower: true,
+        stop_unconverged,
+    };
     let out = run_windows(
         &mut nmpc,
-        &refs,
-        &dt,
-        settings,
-        true,
-        true,
-        stop_unconverged,
+        run,
         |nm, k, hk, on| {
             for (i, b) in bounds.iter_mut().enumerate() {
                 *b = if i < hk && on {

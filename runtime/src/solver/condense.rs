@@ -113,12 +113,15 @@ impl<const NX: usize, const NU: usize, T: Real> CondState<NX, NU, T> {
         check_len("q_scale", q, h)?;
         check_len("r_scale", r, h)?;
         check_len("s_scale", s, h.saturating_sub(1))?;
-        for (what, vals) in [("q_scale", q), ("r_scale", r), ("s_scale", s)] {
+        // R must stay positive definite; Q and S may vanish at a stage.
+        for (what, vals, zero_allowed) in [
+            ("q_scale", q, true),
+            ("r_scale", r, false),
+            ("s_scale", s, true),
+        ] {
             check_finite(what, vals)?;
-            if let Some(i) = vals
-                .iter()
-                .position(|&x| x < T::ZERO || (what == "r_scale" && x <= T::ZERO))
-            {
+            let bad = |x: T| x < T::ZERO || (!zero_allowed && x <= T::ZERO);
+            if let Some(i) = vals.iter().position(|&x| bad(x)) {
                 return Err(SetupError::Setting(BadSetting::new(
                     what,
                     vals[i].to_f64(),

@@ -334,30 +334,14 @@ fn iteration_and_time_caps() {
         ..DualSettings::default()
     });
     let mut polls = 0;
-    let info = s.solve_timed(
-        &qp.q,
-        &qp.lb,
-        &qp.ub,
-        &qp.h,
-        &qp.b,
-        Start::Cold,
-        &mut || {
-            polls += 1;
-            true
-        },
-    );
+    let info = s.solve_timed(qp.data(), Start::Cold, &mut || {
+        polls += 1;
+        true
+    });
     assert_eq!(info.status, Status::MaxTime);
     assert_eq!(polls, 1);
     assert!(!info.status.is_usable());
     // A hook that never fires changes nothing.
-    let info = s.solve_timed(
-        &qp.q,
-        &qp.lb,
-        &qp.ub,
-        &qp.h,
-        &qp.b,
-        Start::Cold,
-        &mut || false,
-    );
+    let info = s.solve_timed(qp.data(), Start::Cold, &mut || false);
     assert_eq!(info.status, Status::Solved);
 }

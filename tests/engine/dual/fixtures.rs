@@ -2,7 +2,7 @@
 //! Clarabel reference and independent checks.
 #![allow(dead_code)]
 
-use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Info, Kkt, Start};
+use agv_runtime::solver::dual::{Data, DualLayout, DualQp, DualSettings, Info, Kkt, Start};
 use serde_json::Value;
 
 pub type Solver = DualQp<f64, Vec<f64>, Vec<u16>>;
@@ -167,6 +167,17 @@ impl Qp {
 
     pub fn solver(&self) -> Solver {
         self.solver_with(DualSettings::default())
+    }
+
+    /// The vectors of a solve ([`DualQp::solve_timed`]).
+    pub fn data(&self) -> Data<'_, f64> {
+        Data {
+            q: &self.q,
+            lb: &self.lb,
+            ub: &self.ub,
+            h: &self.h,
+            b: &self.b,
+        }
     }
 
     pub fn solve(&self, s: &mut Solver, start: Start) -> Info<f64> {

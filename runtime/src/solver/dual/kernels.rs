@@ -114,6 +114,9 @@ fn sweep4<T: Real, const F: bool>(y: &mut [T], c0: &[T], c1: &[T], c2: &[T], c3:
 }
 
 /// `y -= sum_t a[t] c_t` over the length of `y` (eight columns per sweep); see [`sweep4`].
+// Eight separate column references, not an array of slices: the compiler then knows they do
+// not alias `y` and vectorises without run-time overlap checks (the reason for the count).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn sweep8<T: Real, const F: bool>(
     y: &mut [T],

@@ -35,7 +35,7 @@ mod status;
 pub use error::DualError;
 pub use layout::{DualLayout, MAX_CONSTRAINTS};
 pub use settings::DualSettings;
-pub use solver::DualQp;
+pub use solver::{Data, DualQp};
 pub use status::{Info, Kkt, Row, Start, Status, LOWER};
 
 use super::core::{Algorithm, Ctx, QpSolver};
@@ -263,7 +263,9 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
                 WarmStart::Given(_) => Start::Warm(codes),
                 _ => Start::Cold,
             };
-            let info = qp.solve_timed(q, lb, ub, h, b, start, &mut || watch.over(limit));
+            let info = qp.solve_timed(solver::Data { q, lb, ub, h, b }, start, &mut || {
+                watch.over(limit)
+            });
             // Solved: the answer. Stopped by a cap: the last iterate (projected onto the
             // input set below, and reported as not usable). Infeasible or non-finite: nothing.
             let capped = matches!(info.status, Status::MaxIterations | Status::MaxTime);

@@ -142,14 +142,19 @@ pub(super) fn init_buffers<T: Real>(reals: &mut [T], indices: &mut [u16], off: &
     }
 }
 
-/// The problem vectors of one solve.
-#[derive(Clone, Copy)]
-struct Data<'a, T> {
-    q: &'a [T],
-    lb: &'a [T],
-    ub: &'a [T],
-    h: &'a [T],
-    b: &'a [T],
+/// The problem vectors of one solve ([`DualQp::solve_timed`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Data<'a, T> {
+    /// The gradient `q` (length `n`).
+    pub q: &'a [T],
+    /// The lower bounds (length `n`).
+    pub lb: &'a [T],
+    /// The upper bounds (length `n`).
+    pub ub: &'a [T],
+    /// The input rows' right-hand sides (every stage's rows).
+    pub h: &'a [T],
+    /// The dense rows' right-hand sides.
+    pub b: &'a [T],
 }
 
 /// The arrays of the two buffers, carved once per call.
@@ -1204,7 +1209,7 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
         b: &[T],
         start: Start,
     ) -> Info<T> {
-        self.solve_timed(q, lb, ub, h, b, start, &mut || false)
+        self.solve_timed(Data { q, lb, ub, h, b }, start, &mut || false)
     }
 
     /// [`solve`](Self::solve) with a time limit: `time_up` is polled every
@@ -1218,21 +1223,17 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
     /// None.
     pub fn solve_timed(
         &mut self,
-        q: &[T],
-        lb: &[T],
-        ub: &[T],
-        h: &[T],
-        b: &[T],
+        data: Data<'_, T>,
         start: Start,
         time_up: &mut dyn FnMut() -> bool,
     ) -> Info<T> {
+        let Data { q, lb, ub, h, b } = data;
         let lay = self.layout;
         assert_eq!(q.len(), lay.n, "q has the wrong length");
         assert_eq!(lb.len(), lay.n, "lb has the wrong length");
         assert_eq!(ub.len(), lay.n, "ub has the wrong length");
         assert_eq!(h.len(), lay.total_input_rows(), "h has the wrong length");
         assert_eq!(b.len(), lay.dense_rows, "b has the wrong length");
-        let data = Data { q, lb, ub, h, b };
         let simd = self.st.simd;
         let mut ctx = Ctx {
             w: Work::carve(self.reals.as_mut(), self.indices.as_mut(), &self.off),

@@ -215,11 +215,12 @@ impl Hierarchy {
     ) -> Result<Self, SimError> {
         settings.validate()?;
         for f in faults {
-            f.validate().map_err(SimError::Fault)?;
+            f.validate()
+                .map_err(|e| SimError::Fault(format!("{}: {e}", f.text())))?;
         }
         let boxes = faults
             .iter()
-            .filter(|f| f.kind == super::faults::FaultKind::Obstacle)
+            .filter(|f| f.kind() == super::faults::FaultKind::Obstacle)
             .count();
         if boxes > MAX_OBSTACLES {
             return Err(SimError::Fault(format!(

@@ -14,7 +14,7 @@ use super::output::say;
 use super::CliError;
 use crate::report::plot::{self, legend, render, FONT_FAMILY, PALETTE};
 use agv_controllers::control::hierarchy::HIGH_TICK_S;
-use agv_sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
+use agv_sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, FaultSpec, Outcome};
 use agv_sim::hierarchy::HierarchySettings;
 use agv_sim::load::Load;
 use plotters::coord::Shift;
@@ -102,7 +102,7 @@ fn campaign() -> Vec<(&'static str, Fault)> {
                 out.push((
                     "mpc_failure_long",
                     Fault {
-                        size: 10.0,
+                        spec: FaultSpec::MpcFailure { ticks: 10 },
                         duration_s: 10.0 * HIGH_TICK_S,
                         ..f(kind)
                     },
@@ -113,7 +113,11 @@ fn campaign() -> Vec<(&'static str, Fault)> {
                 out.push((
                     "obstacle_blocking",
                     Fault {
-                        size3: 100.0,
+                        spec: FaultSpec::Obstacle {
+                            m: 2.0,
+                            size: 0.4,
+                            across: 100.0,
+                        },
                         ..f(kind)
                     },
                 ));
@@ -123,7 +127,7 @@ fn campaign() -> Vec<(&'static str, Fault)> {
                 out.push((
                     "payload_step_down",
                     Fault {
-                        size: 0.0,
+                        spec: FaultSpec::PayloadStep { kg: 0.0 },
                         ..f(kind)
                     },
                 ));
@@ -174,7 +178,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         scenario
             .faults
             .iter()
-            .map(|f| (f.kind.as_str().to_string(), *f))
+            .map(|f| (f.kind().as_str().to_string(), *f))
             .collect()
     } else if a.faults.is_empty() {
         campaign()
@@ -186,7 +190,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
             .iter()
             .map(|t| {
                 Fault::parse(t)
-                    .map(|f| (f.kind.as_str().to_string(), f))
+                    .map(|f| (f.kind().as_str().to_string(), f))
                     .map_err(|e| CliError::Input(format!("--fault {e}")))
             })
             .collect::<Result<_, _>>()?

@@ -134,7 +134,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
     let faults = [scenario.faults.clone(), faults].concat();
     let boxes = faults
         .iter()
-        .filter(|f| f.kind == agv_sim::faults::FaultKind::Obstacle)
+        .filter(|f| f.kind() == agv_sim::faults::FaultKind::Obstacle)
         .count();
     let most = agv_controllers::control::obstacles::MAX_OBSTACLES;
     if boxes > most {

@@ -4,7 +4,9 @@
 use agv_controllers::control::supervisor::{StopReason, SupervisorSettings, SupervisorState};
 use agv_controllers::planning::route::PlannedRoute;
 use agv_experiments::table1::{plan_paper, ScenarioSettings};
-use agv_sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, Outcome};
+use agv_sim::faults::{
+    run_with_faults, Fault, FaultKind, FaultRunReport, FaultSpec, Outcome, Wheel,
+};
 use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
 use agv_sim::load::Load;
 use std::sync::OnceLock;
@@ -156,12 +158,20 @@ fn without_faults_the_supervisor_changes_nothing() {
 #[test]
 fn faults_are_parsed_and_bad_ones_named_with_the_range() {
     let f = Fault::parse("jump@12.5,for=1,m=0.4,rad=-0.1").unwrap();
-    assert_eq!(f.kind, FaultKind::Jump);
+    assert_eq!(f.kind(), FaultKind::Jump);
+    assert_eq!([f.at_s, f.duration_s], [12.5, 1.0]);
+    assert_eq!(f.spec, FaultSpec::Jump { m: 0.4, rad: -0.1 });
     assert_eq!(
-        [f.at_s, f.duration_s, f.size, f.size2],
-        [12.5, 1.0, 0.4, -0.1]
+        Fault::parse("stuck_motor@3,wheel=left").unwrap().spec,
+        FaultSpec::StuckMotor { wheel: Wheel::Left }
     );
-    assert_eq!(Fault::parse("stuck_motor@3,wheel=left").unwrap().wheel, 1);
+    // `ticks` sets an mpc_failure's duration; a `for` that agrees may stand beside it.
+    let m = Fault::parse("mpc_failure@1,ticks=3").unwrap();
+    assert_eq!(
+        (m.spec, m.duration_s),
+        (FaultSpec::MpcFailure { ticks: 3 }, 0.15)
+    );
+    assert!(Fault::parse("mpc_failure@1,for=0.15,ticks=3").is_ok());
     // Every kind's text reads back to the same fault.
     for kind in FaultKind::ALL {
         let f = Fault::new(kind, 3.0);
@@ -169,8 +179,12 @@ fn faults_are_parsed_and_bad_ones_named_with_the_range() {
     }
     let o = Fault::parse("obstacle@4,size=0.6").unwrap();
     assert_eq!(
-        [o.size, o.size2, o.size3],
-        [2.0, 0.6, 0.6],
+        o.spec,
+        FaultSpec::Obstacle {
+            m: 2.0,
+            size: 0.6,
+            across: 0.6
+        },
         "across follows size"
     );
     for (bad, says) in [
@@ -184,6 +198,7 @@ fn faults_are_parsed_and_bad_ones_named_with_the_range() {
         ("stuck_motor@1,wheel=middle", "right or left"),
         ("tick_jitter@1,ms=400", "allowed 0 <= ms <= 40"),
         ("mpc_failure@1,for=1", "lasts `ticks`"),
+        ("mpc_failure@1,ticks=3,for=1", "lasts `ticks`"),
         ("mpc_failure@1,ticks=1.5", "a whole number"),
         (
             "mpc_iteration_cap@1,iterations=0",

@@ -22,6 +22,9 @@
 //! `max |U - U_dual|`, iterations); the tick and the sequence print p99, maximum and the most
 //! iterations from a separate timed pass.
 
+#[path = "../tests/common/clarabel_dense.rs"]
+mod clarabel_dense;
+
 use agv_controllers::solvers::{
     paper_input_set, realtime_admm_settings, realtime_dual_settings, realtime_fista_settings,
 };
@@ -105,63 +108,12 @@ fn max_err(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Clarabel (tolerances 1e-9) on a dense QP, set up once: the solver, its objective and U.
+/// Clarabel (tolerances 1e-9, its default iteration cap) on a dense QP, set up once.
 fn clarabel_for(d: &DenseQp) -> clarabel::solver::DefaultSolver<f64> {
-    use clarabel::algebra::CscMatrix;
-    use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, SupportedConeT};
-    let n = d.n;
-    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
-    for j in 0..n {
-        for i in 0..=j {
-            if d.p[j * n + i] != 0.0 {
-                pi.push(i);
-                pj.push(j);
-                pv.push(d.p[j * n + i]);
-            }
-        }
-    }
-    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-    let (mut ai, mut aj, mut av, mut b) = (vec![], vec![], vec![], vec![]);
-    let mut row = 0;
-    for (g, &h) in d.g.iter().zip(&d.h) {
-        for (j, &x) in g.iter().enumerate() {
-            if x != 0.0 {
-                ai.push(row);
-                aj.push(j);
-                av.push(x);
-            }
-        }
-        b.push(h);
-        row += 1;
-    }
-    for j in 0..n {
-        for (sg, bound) in [(1.0, d.ub[j]), (-1.0, -d.lb[j])] {
-            if bound.is_finite() {
-                ai.push(row);
-                aj.push(j);
-                av.push(sg);
-                b.push(bound);
-                row += 1;
-            }
-        }
-    }
-    let a = CscMatrix::new_from_triplets(row, n, ai, aj, av);
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-9)
-        .tol_gap_rel(1e-9)
-        .tol_feas(1e-9)
-        .build()
-        .unwrap();
-    DefaultSolver::new(
-        &p,
-        &d.q,
-        &a,
-        &b,
-        &[SupportedConeT::NonnegativeConeT(row)],
-        settings,
+    clarabel_dense::clarabel_solver(
+        d,
+        clarabel::solver::DefaultSettings::<f64>::default().max_iter,
     )
-    .unwrap()
 }
 
 fn bench_dual(c: &mut Criterion, sp: &Split) {

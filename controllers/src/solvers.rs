@@ -54,7 +54,7 @@ pub fn realtime_dual_settings() -> DualSettings<f64> {
 }
 
 /// FISTA settings for the real-time loop: a step tolerance that returns inputs within 1e-6
-/// (max norm) of the optimum on the tracking QP (checked in `tests/engine_realtime.rs`), and
+/// (max norm) of the optimum on the tracking QP (checked in `tests/engine/realtime.rs`), and
 /// an iteration cap instead of a time cap, so that the same inputs give the same run.
 pub fn realtime_fista_settings() -> FistaSettings {
     FistaSettings {

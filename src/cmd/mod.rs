@@ -82,7 +82,7 @@ impl std::str::FromStr for ScenarioArg {
             Ok(ScenarioArg::File(path.to_path_buf()))
         } else {
             Err(format!(
-                "{name}: unknown (known: paper, tuning, or a .toml scenario file)"
+                "--scenario {name}: unknown (known: paper, tuning, or a .toml scenario file)"
             ))
         }
     }

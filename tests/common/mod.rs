@@ -3,6 +3,8 @@
 //! sparse, multiple-shooting formulation).
 #![allow(dead_code, clippy::needless_range_loop)]
 
+pub mod clarabel_dense;
+
 use agv_runtime::solver::{InputSet, Weights};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -396,55 +398,7 @@ pub fn condition_number(p: &[f64], n: usize) -> f64 {
 /// Clarabel (tolerances 1e-9) on a dense QP `min 0.5 U'PU + q'U + c0, lb <= U <= ub,
 /// G U <= h`: the status, the objective (with `c0`) and `U`.
 pub fn clarabel_dense(d: &agv_runtime::solver::DenseQp) -> (SolverStatus, f64, Vec<f64>) {
-    let n = d.n;
-    let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
-    for j in 0..n {
-        for i in 0..=j {
-            let v = d.p[j * n + i];
-            if v != 0.0 {
-                pi.push(i);
-                pj.push(j);
-                pv.push(v);
-            }
-        }
-    }
-    let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-    let (mut ai, mut aj, mut av, mut b) = (vec![], vec![], vec![], vec![]);
-    let mut row = 0;
-    for (g, &h) in d.g.iter().zip(&d.h) {
-        for (j, &x) in g.iter().enumerate() {
-            if x != 0.0 {
-                ai.push(row);
-                aj.push(j);
-                av.push(x);
-            }
-        }
-        b.push(h);
-        row += 1;
-    }
-    for j in 0..n {
-        for (sign, bound) in [(1.0, d.ub[j]), (-1.0, -d.lb[j])] {
-            if bound.is_finite() {
-                ai.push(row);
-                aj.push(j);
-                av.push(sign);
-                b.push(bound);
-                row += 1;
-            }
-        }
-    }
-    let a = CscMatrix::new_from_triplets(row, n, ai, aj, av);
-    let cones = [SupportedConeT::NonnegativeConeT(row)];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-9)
-        .tol_gap_rel(1e-9)
-        .tol_feas(1e-9)
-        .max_iter(200)
-        .build()
-        .unwrap();
-    let mut solver =
-        DefaultSolver::new(&p, &d.q, &a, &b, &cones, settings).expect("clarabel setup");
+    let mut solver = clarabel_dense::clarabel_solver(d, 200);
     solver.solve();
     let s = &solver.solution;
     (s.status, s.obj_val + d.c0, s.x.clone())

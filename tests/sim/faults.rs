@@ -167,10 +167,8 @@ fn faults_are_parsed_and_bad_ones_named_with_the_range() {
     );
     // `ticks` sets an mpc_failure's duration; a `for` that agrees may stand beside it.
     let m = Fault::parse("mpc_failure@1,ticks=3").unwrap();
-    assert_eq!(
-        (m.spec, m.duration_s),
-        (FaultSpec::MpcFailure { ticks: 3 }, 0.15)
-    );
+    assert_eq!(m.spec, FaultSpec::MpcFailure { ticks: 3 });
+    assert!((m.duration_s - 0.15).abs() < 1e-12, "{}", m.duration_s);
     assert!(Fault::parse("mpc_failure@1,for=0.15,ticks=3").is_ok());
     // Every kind's text reads back to the same fault.
     for kind in FaultKind::ALL {

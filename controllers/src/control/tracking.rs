@@ -169,7 +169,7 @@ pub struct TrackingStats {
     pub projections: usize,
     /// SQP iterations over all ticks.
     pub sqp_iterations: usize,
-    /// QP (FISTA) iterations over all ticks.
+    /// QP iterations over all ticks (of whichever algorithm the tracker runs).
     pub qp_iterations: usize,
     /// Most QP iterations in one tick.
     pub max_qp_iterations: usize,

@@ -262,46 +262,20 @@ impl Qp {
 
     /// Clarabel's answer at tolerances 1e-9: (solved, U, objective without c0).
     pub fn clarabel(&self) -> (bool, Vec<f64>, f64) {
-        use clarabel::algebra::CscMatrix;
-        use clarabel::solver::{
-            DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-        };
+        use clarabel::solver::{IPSolver, SolverStatus};
         let n = self.n();
-        let (mut pi, mut pj, mut pv) = (vec![], vec![], vec![]);
-        for j in 0..n {
-            for i in 0..=j {
-                let x = self.p[j * n + i];
-                if x != 0.0 {
-                    pi.push(i);
-                    pj.push(j);
-                    pv.push(x);
-                }
-            }
-        }
-        let pm = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
-        let (rows, rhs) = self.all_rows();
-        let m = rows.len();
-        let (mut ai, mut aj, mut av) = (vec![], vec![], vec![]);
-        for (r, a) in rows.iter().enumerate() {
-            for (j, &x) in a.iter().enumerate() {
-                if x != 0.0 {
-                    ai.push(r);
-                    aj.push(j);
-                    av.push(x);
-                }
-            }
-        }
-        let am = CscMatrix::new_from_triplets(m, n, ai, aj, av);
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .tol_gap_abs(1e-9)
-            .tol_gap_rel(1e-9)
-            .tol_feas(1e-9)
-            .max_iter(200)
-            .build()
-            .unwrap();
-        let cones = [NonnegativeConeT(m)];
-        let mut s = DefaultSolver::new(&pm, &self.q, &am, &rhs, &cones, settings).unwrap();
+        let (g, h) = self.all_rows();
+        let dense = agv_runtime::solver::DenseQp {
+            n,
+            p: self.p.clone(),
+            q: self.q.clone(),
+            c0: 0.0,
+            lb: vec![f64::NEG_INFINITY; n],
+            ub: vec![f64::INFINITY; n],
+            g,
+            h,
+        };
+        let mut s = crate::common::clarabel_dense::clarabel_solver(&dense, 200);
         s.solve();
         let ok = matches!(
             s.solution.status,

@@ -337,14 +337,8 @@ fn solve_dual(p: &Problem, max_iter: usize, repeats: usize) -> Result<QpResult, 
             Row::Dense(k) => format!("G[{}]", p.a_origin[k]),
         }
     };
-    let status = match info.status {
-        Status::Solved => agv_runtime::solver::SolveStatus::Solved,
-        Status::Infeasible => agv_runtime::solver::SolveStatus::Infeasible,
-        Status::MaxIterations => agv_runtime::solver::SolveStatus::MaxIterations,
-        Status::MaxTime => agv_runtime::solver::SolveStatus::MaxTime,
-        Status::NumericalError => agv_runtime::solver::SolveStatus::NumericalError,
-    };
-    let solved = status == agv_runtime::solver::SolveStatus::Solved;
+    let status = info.status;
+    let solved = status == Status::Solved;
     Ok(QpResult {
         u: qp.solution().to_vec(),
         info: SolveInfo {

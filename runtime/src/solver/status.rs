@@ -10,8 +10,10 @@ pub enum SolveStatus {
     /// No point satisfies the constraints (the conflicting rows are reported by the solver
     /// that detects it).
     Infeasible,
-    /// The iteration cap was reached first; the iterate is feasible for the input set
-    /// (FISTA) or approximately so (ADMM) and may still be used with care.
+    /// The iteration cap was reached first. Through the condensed core the returned inputs
+    /// lie in the input set (FISTA's iterates by construction, the active sets' projected onto
+    /// it; ADMM's approximately) and may be applied with care, never as an optimum; the
+    /// stand-alone dual's raw iterate ([`crate::solver::dual::DualQp::solution`]) does not.
     MaxIterations,
     /// The time cap was reached first.
     MaxTime,
@@ -23,7 +25,7 @@ pub enum SolveStatus {
 
 impl SolveStatus {
     /// True when the solution may be applied to the vehicle as it is.
-    pub fn is_usable(self) -> bool {
+    pub const fn is_usable(self) -> bool {
         matches!(self, SolveStatus::Solved)
     }
 

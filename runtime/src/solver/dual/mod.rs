@@ -276,13 +276,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
             }
             info
         });
-        let status = match info.status {
-            Status::Solved => SolveStatus::Solved,
-            Status::Infeasible => SolveStatus::Infeasible,
-            Status::MaxIterations => SolveStatus::MaxIterations,
-            Status::MaxTime => SolveStatus::MaxTime,
-            Status::NumericalError => SolveStatus::NumericalError,
-        };
+        let status = info.status;
         if status == SolveStatus::Solved {
             // A KKT point to rounding; the inputs a vehicle receives satisfy the limits
             // exactly (a change of the order of the primal tolerance).

@@ -2,29 +2,17 @@
 
 use core::fmt;
 
-/// Outcome of a solve.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Status {
-    /// A KKT point: the solution, multipliers and working set are usable.
-    Solved,
-    /// No point satisfies the constraints; [`infeasible_rows`](crate::solver::dual::DualQp::infeasible_rows)
-    /// names a conflicting subset (a Farkas certificate: a nonnegative combination of those
-    /// rows has a zero left-hand side and a negative right-hand side).
-    Infeasible,
-    /// The iteration cap was reached; the iterate is not usable.
-    MaxIterations,
-    /// The time-limit hook said stop; the iterate is not usable.
-    MaxTime,
-    /// NaN or infinity in the data, in the iterate, or no Hessian set yet.
-    NumericalError,
-}
-
-impl Status {
-    /// Only [`Status::Solved`] gives a usable solution.
-    pub const fn is_usable(self) -> bool {
-        matches!(self, Status::Solved)
-    }
-}
+/// Outcome of a solve: the engine's one status type ([`SolveStatus`]), read the same way
+/// from the stand-alone dual and through the condensed core. For the stand-alone dual:
+/// [`Status::Solved`] is a KKT point (solution, multipliers and working set usable);
+/// [`Status::Infeasible`] comes with
+/// [`infeasible_rows`](crate::solver::dual::DualQp::infeasible_rows), a conflicting subset (a
+/// Farkas certificate: a nonnegative combination of those rows has a zero left-hand side and
+/// a negative right-hand side); after [`Status::MaxIterations`] and [`Status::MaxTime`] the raw
+/// iterate is not in the input set in general and not usable (through the core it is
+/// projected onto the input set); [`Status::NumericalError`] is NaN or infinity in the data or
+/// the iterate, or no Hessian set yet.
+pub use crate::solver::status::SolveStatus as Status;
 
 /// How a solve starts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

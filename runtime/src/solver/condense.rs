@@ -18,6 +18,15 @@ use super::problem::Weights;
 use crate::real::Real;
 use crate::setting::BadSetting;
 
+// The stand-alone condenser on its own storage (the benchmarks time condensing alone), and the
+// independent faer reference the tests check condensing against.
+mod condenser;
+#[cfg(feature = "std")]
+mod reference;
+pub use condenser::Condenser;
+#[cfg(feature = "std")]
+pub use reference::dense_reference;
+
 /// The condenser's storage, borrowed: every part of [`Dims::core_parts`] up to the
 /// second-order shift.
 pub(crate) struct CondView<'a, const NX: usize, const NU: usize, T> {
@@ -342,135 +351,6 @@ impl<const NX: usize, const NU: usize, T: Real> CondState<NX, NU, T> {
     }
 }
 
-/// Builds the condensed `P` (column-major, `n x n`, `n = NU H`), `q` and `c0` on its own
-/// storage; the solvers embed the same parts in theirs.
-///
-/// # Allocation
-/// Only in [`Condenser::new`] (one `Vec`); with another buffer `B`, none.
-#[derive(Clone, Debug)]
-pub struct Condenser<const NX: usize, const NU: usize, T = f64, B = DefaultBuffer<T>> {
-    state: CondState<NX, NU, T>,
-    dims: Dims,
-    buf: B,
-}
-
-#[cfg(feature = "std")]
-impl<const NX: usize, const NU: usize, T: Real> Condenser<NX, NU, T, Vec<T>> {
-    /// A condenser for `horizon` stages.
-    ///
-    /// # Errors
-    /// [`SetupError`] when the weights are invalid or `horizon == 0`.
-    ///
-    /// # Allocation
-    /// Allocates all storage (about `(NU H)^2 + NX NU H^2` scalars).
-    pub fn new(horizon: usize, weights: Weights<NX, NU, T>) -> Result<Self, SetupError> {
-        let dims = Dims::new(NX, NU, horizon, 0, 0);
-        let len = Self::storage_len(&dims);
-        Self::with_buffer(horizon, weights, vec![T::ZERO; len])
-    }
-}
-
-impl<const NX: usize, const NU: usize, T: Real, B: AsRef<[T]> + AsMut<[T]>>
-    Condenser<NX, NU, T, B>
-{
-    /// Scalars of the storage for `dims`.
-    pub const fn storage_len(dims: &Dims) -> usize {
-        let p = dims.core_parts();
-        let mut s = 0;
-        let mut i = 0;
-        while i < 11 {
-            s += p[i];
-            i += 1;
-        }
-        s
-    }
-
-    /// A condenser on the given storage (at least [`Condenser::storage_len`] scalars).
-    ///
-    /// # Errors
-    /// [`SetupError`] when the weights are invalid, `horizon == 0` or the buffer is short.
-    pub fn with_buffer(
-        horizon: usize,
-        weights: Weights<NX, NU, T>,
-        mut buf: B,
-    ) -> Result<Self, SetupError> {
-        let state = CondState::new(horizon, weights)?;
-        let dims = Dims::new(NX, NU, horizon, 0, 0);
-        let len = Self::storage_len(&dims);
-        if buf.as_ref().len() < len {
-            return Err(SetupError::WrongSize {
-                what: "condenser buffer",
-                expected: len,
-                found: buf.as_ref().len(),
-            });
-        }
-        let mut c = Carver::new(buf.as_mut());
-        let mut v = CondView::carve(&dims, &mut c);
-        state.init(&mut v);
-        Ok(Self { state, dims, buf })
-    }
-
-    fn view(&mut self) -> (&mut CondState<NX, NU, T>, CondView<'_, NX, NU, T>) {
-        let mut c = Carver::new(self.buf.as_mut());
-        (&mut self.state, CondView::carve(&self.dims, &mut c))
-    }
-
-    fn part(&self, k: usize) -> &[T] {
-        let p = self.dims.core_parts();
-        let start: usize = p[..k].iter().sum();
-        &self.buf.as_ref()[start..start + p[k]]
-    }
-
-    /// Horizon `H`.
-    pub fn horizon(&self) -> usize {
-        self.state.horizon
-    }
-
-    /// The weights.
-    pub fn weights(&self) -> &Weights<NX, NU, T> {
-        &self.state.weights
-    }
-
-    /// Loads the model and condenses the Hessian. `a`: H blocks `NX x NX` row-major, stage after
-    /// stage; `b`: H blocks `NX x NU`; `c`: H vectors.
-    ///
-    /// # Errors
-    /// [`SetupError::WrongSize`] or [`SetupError::NonFinite`].
-    ///
-    /// # Allocation
-    /// None.
-    pub fn update_model(&mut self, a: &[T], b: &[T], c: &[T]) -> Result<(), SetupError> {
-        let (st, mut v) = self.view();
-        st.update_model(&mut v, a, b, c)
-    }
-
-    /// The condensed Hessian `P` (column-major, `n x n`).
-    pub fn hessian(&self) -> &[T] {
-        self.part(7)
-    }
-
-    /// The right-hand side: writes `q` (length `n`) and returns `c0`, for the initial state
-    /// `x0`, state references `refs` (`r_1..r_H`, `NX H`), input references `u_ref` (`NU H`)
-    /// and, when the weights anchor the first increment, the input applied last.
-    ///
-    /// # Allocation
-    /// None.
-    ///
-    /// # Panics
-    /// When a slice has the wrong length.
-    pub fn gradient(
-        &mut self,
-        x0: &[T],
-        refs: &[T],
-        u_ref: &[T],
-        u_prev: Option<&[T]>,
-        q: &mut [T],
-    ) -> T {
-        let (st, mut v) = self.view();
-        st.gradient(&mut v, x0, refs, u_ref, u_prev, q)
-    }
-}
-
 /// `G_{i,k}` read from the flat sensitivities.
 pub(crate) fn sensitivity_in<const NX: usize, const NU: usize, T: Real>(
     gamma: &[T],
@@ -480,121 +360,6 @@ pub(crate) fn sensitivity_in<const NX: usize, const NU: usize, T: Real>(
 ) -> [[T; NU]; NX] {
     let o = ((i - 1) * h + k) * NX * NU;
     core::array::from_fn(|r| core::array::from_fn(|c| gamma[o + r * NU + c]))
-}
-
-/// An independent dense condensing with faer, for tests and benchmarks: stacks
-/// `X = Phi x0 + Gamma U + w`, then `P = 2 (Gamma' Qbar Gamma + Rbar + D' Sbar D)` by faer's
-/// matrix products. Returns `(P column-major, q, c0)`.
-#[cfg(feature = "std")]
-#[allow(clippy::too_many_arguments)]
-pub fn dense_reference<const NX: usize, const NU: usize>(
-    horizon: usize,
-    weights: &Weights<NX, NU>,
-    a: &[f64],
-    b: &[f64],
-    c: &[f64],
-    x0: &[f64],
-    refs: &[f64],
-    u_ref: &[f64],
-    u_prev: Option<&[f64]>,
-) -> (Vec<f64>, Vec<f64>, f64) {
-    use faer::Mat;
-    let h = horizon;
-    let (nxh, n) = (NX * h, NU * h);
-    let am = |i: usize, r: usize, k: usize| a[(i * NX + r) * NX + k];
-    let bm = |i: usize, r: usize, k: usize| b[(i * NX + r) * NU + k];
-    // Gamma (block row i = state x_{i+1}) and free response w by forward simulation of unit inputs.
-    let mut gamma = Mat::<f64>::zeros(nxh, n);
-    let mut free = vec![0.0; nxh];
-    let mut x = x0.to_vec();
-    for i in 0..h {
-        let mut xn = vec![0.0; NX];
-        for r in 0..NX {
-            xn[r] = (0..NX).map(|k| am(i, r, k) * x[k]).sum::<f64>() + c[i * NX + r];
-        }
-        free[i * NX..(i + 1) * NX].copy_from_slice(&xn);
-        x = xn;
-    }
-    for col in 0..n {
-        let (k, cc) = (col / NU, col % NU);
-        let mut x = vec![0.0; NX];
-        for r in 0..NX {
-            x[r] = bm(k, r, cc);
-        }
-        for i in k..h {
-            if i > k {
-                let mut xn = vec![0.0; NX];
-                for r in 0..NX {
-                    xn[r] = (0..NX).map(|kk| am(i, r, kk) * x[kk]).sum();
-                }
-                x = xn;
-            }
-            for r in 0..NX {
-                gamma[(i * NX + r, col)] = x[r];
-            }
-        }
-    }
-    let mut qbar = Mat::<f64>::zeros(nxh, nxh);
-    for i in 0..h {
-        let m = if i == h - 1 { weights.qf } else { weights.q };
-        for r in 0..NX {
-            for k in 0..NX {
-                qbar[(i * NX + r, i * NX + k)] = m[r][k];
-            }
-        }
-    }
-    let mut rbar = Mat::<f64>::zeros(n, n);
-    for i in 0..h {
-        for r in 0..NU {
-            for k in 0..NU {
-                rbar[(i * NU + r, i * NU + k)] = weights.r[r][k];
-            }
-        }
-    }
-    // D U = stacked increments (u_{i+1} - u_i), plus u_0 when anchored.
-    let rows = (h - 1) * NU + if weights.rate_from_previous { NU } else { 0 };
-    let mut d = Mat::<f64>::zeros(rows, n);
-    let mut sbar = Mat::<f64>::zeros(rows, rows);
-    let mut dref = vec![0.0; rows];
-    for i in 0..h - 1 {
-        for r in 0..NU {
-            d[(i * NU + r, (i + 1) * NU + r)] = 1.0;
-            d[(i * NU + r, i * NU + r)] = -1.0;
-        }
-    }
-    if weights.rate_from_previous {
-        let o = (h - 1) * NU;
-        for r in 0..NU {
-            d[(o + r, r)] = 1.0;
-            dref[o + r] = u_prev.map_or(0.0, |u| u[r]);
-        }
-    }
-    for blk in 0..rows / NU {
-        for r in 0..NU {
-            for k in 0..NU {
-                sbar[(blk * NU + r, blk * NU + k)] = weights.s[r][k];
-            }
-        }
-    }
-    let pm: Mat<f64> = (gamma.transpose() * &qbar * &gamma + &rbar + d.transpose() * &sbar * &d)
-        * faer::Scale(2.0);
-    let e = Mat::<f64>::from_fn(nxh, 1, |i, _| free[i] - refs[i]);
-    let urm = Mat::<f64>::from_fn(n, 1, |i, _| u_ref[i]);
-    let drm = Mat::<f64>::from_fn(rows, 1, |i, _| dref[i]);
-    let qm: Mat<f64> =
-        (gamma.transpose() * &qbar * &e - &rbar * &urm - d.transpose() * &sbar * &drm)
-            * faer::Scale(2.0);
-    let c0m: Mat<f64> = e.transpose() * &qbar * &e
-        + urm.transpose() * &rbar * &urm
-        + drm.transpose() * &sbar * &drm;
-    let mut p = vec![0.0; n * n];
-    for j in 0..n {
-        for i in 0..n {
-            p[j * n + i] = pm[(i, j)];
-        }
-    }
-    let q = (0..n).map(|i| qm[(i, 0)]).collect();
-    (p, q, c0m[(0, 0)])
 }
 
 #[inline(always)]

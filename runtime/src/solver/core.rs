@@ -21,6 +21,12 @@ use super::status::{SolveInfo, SolveStatus, WarmStart};
 use crate::clock::{default_clock, ClockFn, Stopwatch};
 use crate::real::Real;
 
+// The std-only export of the loaded QP as dense data (for other solvers and the anchors).
+#[cfg(feature = "std")]
+mod dense;
+#[cfg(feature = "std")]
+pub use dense::DenseQp;
+
 /// The input sets of every stage, borrowed from the solver's storage.
 pub struct Inputs<'a, const NU: usize, T> {
     /// Lower bounds, per stage.
@@ -986,62 +992,6 @@ impl<
         worst
     }
 
-    /// The QP of the last solve (or of `load_qp`) as a dense problem in the stacked inputs:
-    /// `min 0.5 U'PU + q'U + c0, lb <= U <= ub, G U <= h`, every input row and (with a model)
-    /// every condensed state row `F_i G_{i,.} U <= f_i - F_i xbar_i` a row of `G`; rows with an
-    /// infinite right-hand side are left out. The format other QP solvers take (and
-    /// `../shared/anchors/qp_bench.py --input`).
-    ///
-    /// # Allocation
-    /// The returned vectors.
-    #[cfg(feature = "std")]
-    pub fn dense_qp(&self) -> DenseQp<T> {
-        let d = self.dims;
-        let (n, h, m, mx) = (d.n(), d.horizon, d.input_rows, d.state_rows);
-        let mut g = Vec::new();
-        let mut rhs = Vec::new();
-        let (gin, hin) = (self.part(part::G), self.part(part::H));
-        for i in 0..h {
-            for r in 0..m {
-                let b = hin[i * m + r];
-                if !b.is_finite() {
-                    continue;
-                }
-                let mut row = vec![T::ZERO; n];
-                row[i * NU..(i + 1) * NU]
-                    .copy_from_slice(&gin[(i * m + r) * NU..(i * m + r + 1) * NU]);
-                g.push(row);
-                rhs.push(b);
-            }
-        }
-        if !self.raw_mode {
-            let (st_f, st_b, st_rhs) = (self.part(17), self.part(18), self.part(21));
-            for i in 1..=h {
-                for k in 0..mx {
-                    let r = (i - 1) * mx + k;
-                    if !st_b[r].is_finite() {
-                        continue;
-                    }
-                    let mut row = vec![T::ZERO; n];
-                    let f: [T; NX] = core::array::from_fn(|x| st_f[r * NX + x]);
-                    condensed_state_row::<NX, NU, T>(self.part(part::GAMMA), h, i, &f, &mut row);
-                    g.push(row);
-                    rhs.push(st_rhs[r]);
-                }
-            }
-        }
-        DenseQp {
-            n,
-            p: self.hessian().to_vec(),
-            q: self.linear_term().to_vec(),
-            c0: self.c0,
-            lb: self.part(part::LB).to_vec(),
-            ub: self.part(part::UB).to_vec(),
-            g,
-            h: rhs,
-        }
-    }
-
     /// `max |v_i|`, for tests.
     #[doc(hidden)]
     pub fn inf_norm(v: &[T]) -> T {
@@ -1080,28 +1030,6 @@ pub(crate) fn condensed_state_row<const NX: usize, const NU: usize, T: Real>(
             };
         }
     }
-}
-
-/// A QP as dense data (see [`QpSolver::dense_qp`]).
-#[cfg(feature = "std")]
-#[derive(Clone, Debug, PartialEq)]
-pub struct DenseQp<T = f64> {
-    /// Variables.
-    pub n: usize,
-    /// `P`, column-major `n x n`.
-    pub p: Vec<T>,
-    /// `q`.
-    pub q: Vec<T>,
-    /// `c0`.
-    pub c0: T,
-    /// Lower bounds (may be `-inf`).
-    pub lb: Vec<T>,
-    /// Upper bounds (may be `+inf`).
-    pub ub: Vec<T>,
-    /// Rows of `G`, each of `n`.
-    pub g: Vec<Vec<T>>,
-    /// Right-hand sides `h`.
-    pub h: Vec<T>,
 }
 
 fn check_bounds<T: Real>(bounds: &[T]) -> Result<(), SetupError> {

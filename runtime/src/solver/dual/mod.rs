@@ -236,18 +236,17 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
         let mut ncodes = 0;
         if let WarmStart::Given(u) = warm {
             if u.len() == n && u.iter().all(|x| x.is_finite()) {
-                ncodes = active_at(
-                    u,
+                let rows = Constraints {
                     lb,
                     ub,
-                    ctx.inputs.g.as_flattened(),
+                    g: ctx.inputs.g.as_flattened(),
                     h,
-                    v.rows,
+                    rows: v.rows,
                     b,
-                    NU,
-                    d.input_rows,
-                    v.codes,
-                );
+                    nu: NU,
+                    m: d.input_rows,
+                };
+                ncodes = active_at(u, &rows, v.codes);
             }
         }
         let codes = &v.codes[..ncodes];
@@ -306,21 +305,32 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
     }
 }
 
-/// Writes into `codes` the constraints active at `u` (slack within `1e-9 (1 + |b|)`, at
-/// least 64 ulp): bounds, input rows, dense rows; returns how many.
-#[allow(clippy::too_many_arguments)]
-fn active_at<T: Real>(
-    u: &[T],
-    lb: &[T],
-    ub: &[T],
-    g: &[T],
-    h: &[T],
-    rows: &[T],
-    b: &[T],
+/// A QP's constraints as the core holds them: the bounds, `m` input rows of `nu` inputs per
+/// stage (`g`, `h`) and the dense rows (`rows`, `b`).
+struct Constraints<'a, T> {
+    lb: &'a [T],
+    ub: &'a [T],
+    g: &'a [T],
+    h: &'a [T],
+    rows: &'a [T],
+    b: &'a [T],
     nu: usize,
     m: usize,
-    codes: &mut [u16],
-) -> usize {
+}
+
+/// Writes into `codes` the constraints active at `u` (slack within `1e-9 (1 + |b|)`, at
+/// least 64 ulp): bounds, input rows, dense rows; returns how many.
+fn active_at<T: Real>(u: &[T], c: &Constraints<'_, T>, codes: &mut [u16]) -> usize {
+    let Constraints {
+        lb,
+        ub,
+        g,
+        h,
+        rows,
+        b,
+        nu,
+        m,
+    } = *c;
     let n = u.len();
     let tol = T::from_f64(1e-9).max(T::from_f64(64.0) * T::EPSILON);
     let near = |slack: T, bound: T| slack <= tol * (T::ONE + bound.abs());

@@ -29,7 +29,7 @@ use agv_controllers::solvers::{
     paper_input_set, realtime_admm_settings, realtime_dual_settings, realtime_fista_settings,
 };
 use agv_experiments::testing::{tracking_qp, tracking_sequence, TrackingFixture};
-use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings};
 use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Start, Status};
 use agv_runtime::solver::{
     ActiveSetQp, ActiveSetSettings, AdmmQp, Condenser, DenseQp, FistaQp, InputSet, LtvQp,
@@ -348,7 +348,7 @@ fn bench_tick(c: &mut Criterion) {
     let mut z = fx.z0;
     let mut k = 0;
     let mut tick = |rti: &mut Nmpc<Dual20>| {
-        let info = rti.solve(&z, &refs[k], &u_ref, &dt, None, NmpcStart::Shifted);
+        let info = rti.solve(&z, &refs[k], &u_ref, &dt, None, WarmStart::Shifted);
         z = unicycle_step(&z, &[rti.inputs()[0], rti.inputs()[1]], fx.dt);
         k += 1;
         if k == steps {
@@ -422,21 +422,14 @@ fn bench_nmpc<S: LtvQp<3, 2, Real = f64>>(c: &mut Criterion, h: usize, qp: S) {
         },
     )
     .unwrap();
-    let info = nmpc.solve(&fx.z0, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+    let info = nmpc.solve(&fx.z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
     eprintln!(
         "nmpc/tracking/H{h}: {:?}, {} SQP, {} QP iterations, J = {:.10}",
         info.status, info.sqp_iterations, info.qp_iterations, info.objective
     );
     c.bench_function(&format!("nmpc/tracking/H{h}"), |b| {
         b.iter(|| {
-            black_box(nmpc.solve(
-                &fx.z0,
-                black_box(&refs),
-                &u_ref,
-                &dt,
-                None,
-                NmpcStart::Reference,
-            ))
+            black_box(nmpc.solve(&fx.z0, black_box(&refs), &u_ref, &dt, None, WarmStart::Cold))
         })
     });
 }

@@ -6,7 +6,8 @@ use agv_controllers::planning::smoothing::{
     anchor_rough_path, path_reference, smooth_free, SmoothingSettings,
 };
 use agv_controllers::solvers::{paper_input_set, UnicycleFista20};
-use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{Nmpc, NmpcSettings};
+use agv_runtime::solver::WarmStart;
 use agv_runtime::solver::{ActiveSetQp, ActiveSetSettings, FistaSettings, LtvQp};
 use std::time::Instant;
 
@@ -151,7 +152,7 @@ fn windows<S: LtvQp<3, 2, Real = f64>>(
         }
         nmpc.qp_mut().set_stage_scales(&qs, &rs, &ss).unwrap();
         let t = Instant::now();
-        let info = nmpc.solve(&z, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+        let info = nmpc.solve(&z, &refs, &u_ref, &dt, None, WarmStart::Cold);
         let el = t.elapsed().as_secs_f64();
         if print {
             println!(

@@ -8,7 +8,7 @@ use agv_controllers::solvers::{
     UnicycleFista20,
 };
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{Nmpc, NmpcSettings};
 use agv_runtime::solver::{
     ActiveSetSettings, AdmmSettings, DualSettings, FistaSettings, InputSet, WarmStart,
 };
@@ -147,9 +147,9 @@ fn no_allocation_in_update_and_solve() {
         let _ = dual.inner_mut().kkt_certificate();
         if k % 10 == 0 {
             let start = if k % 20 == 0 {
-                NmpcStart::Shifted
+                WarmStart::Shifted
             } else {
-                NmpcStart::Given(&u_ref_flat)
+                WarmStart::Given(&u_ref_flat)
             };
             let info = nmpc_dual.solve(
                 &[0.05, -0.03, 0.05],
@@ -166,13 +166,13 @@ fn no_allocation_in_update_and_solve() {
                 &u_ref_flat,
                 &dt,
                 None,
-                NmpcStart::Shifted,
+                WarmStart::Shifted,
             );
             assert!(info.objective.is_finite());
             let start = if k % 20 == 0 {
-                NmpcStart::Reference
+                WarmStart::Cold
             } else {
-                NmpcStart::Given(&u_ref_flat)
+                WarmStart::Given(&u_ref_flat)
             };
             let info = nmpc_as.solve(
                 &[0.05, -0.03, 0.05],

@@ -59,19 +59,6 @@ impl Default for NmpcSettings {
     }
 }
 
-/// Where the NMPC starts.
-#[derive(Clone, Copy, Debug)]
-pub enum NmpcStart<'a, T = f64> {
-    /// From the input references.
-    Reference,
-    /// From the last solution, shifted by one stage (the receding-horizon warm start).
-    Shifted,
-    /// From the last solution as it is.
-    Previous,
-    /// From the given stacked inputs.
-    Given(&'a [T]),
-}
-
 impl NmpcSettings {
     /// Checks every field.
     ///
@@ -408,7 +395,7 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
         u_ref: &[S::Real],
         dt: &[S::Real],
         u_prev: Option<&[S::Real]>,
-        start: NmpcStart<'_, S::Real>,
+        start: WarmStart<'_, S::Real>,
     ) -> NmpcInfo<S::Real> {
         type R<S> = <S as LtvQp<3, 2>>::Real;
         let h = self.h;
@@ -436,16 +423,16 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
         // start: a solver that keeps a working set (the dual active set) starts from the last
         // one shifted, which a budget-capped solve has carried on.
         let hot = settings.mode == NmpcMode::RealTimeIteration
-            && matches!(start, NmpcStart::Shifted)
+            && matches!(start, WarmStart::Shifted)
             && has_solution;
         let qp = &mut self.qp;
         let mut v = view(h, self.buf.as_mut());
         match start {
-            NmpcStart::Shifted if has_solution => {
+            WarmStart::Shifted if has_solution => {
                 v.u.copy_within(2.., 0);
             }
-            NmpcStart::Previous if has_solution => {}
-            NmpcStart::Given(u) if u.len() == 2 * h && u.iter().all(|x| x.is_finite()) => {
+            WarmStart::Previous if has_solution => {}
+            WarmStart::Given(u) if u.len() == 2 * h && u.iter().all(|x| x.is_finite()) => {
                 v.u.copy_from_slice(u)
             }
             _ => v.u.copy_from_slice(u_ref),

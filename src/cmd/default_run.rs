@@ -21,7 +21,8 @@ use agv_experiments::command_profile::CommandProfile;
 use agv_experiments::harness::write_trace_csv;
 use agv_experiments::reso_vs_pid::{run_case_traced, Case, ExperimentSettings};
 use agv_experiments::table1::{plan_paper, run_scheme, ScenarioSettings, Scheme};
-use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings};
+use agv_runtime::solver::WarmStart;
 use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
 use agv_sim::load::Load;
 use serde_json::json;
@@ -86,15 +87,15 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     .map_err(internal)?;
     let reps = 200;
     let t0 = Instant::now();
-    let mut info = sqp.solve(&z0, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+    let mut info = sqp.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
     for _ in 1..reps {
-        info = sqp.solve(&z0, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+        info = sqp.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
     }
     let sqp_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
     let t0 = Instant::now();
-    let mut rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, NmpcStart::Reference);
+    let mut rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
     for _ in 1..reps {
-        rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, NmpcStart::Previous);
+        rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Previous);
     }
     let rti_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
     say!("Engine (tracking NMPC, H = 20, anchors' problem; IPOPT: J* = 0.0384907398 in 7.1 ms)")?;

@@ -10,7 +10,8 @@ use agv_controllers::solvers::{
     UnicycleActiveSet20, UnicycleAdmm20, UnicycleDual20, UnicycleFista20,
 };
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings};
+use agv_runtime::solver::WarmStart;
 use agv_runtime::solver::{
     ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, DualQpSolver, DualSettings, FistaQp,
     FistaSettings, InputSet, LtvQp, Weights,
@@ -178,7 +179,7 @@ fn run_nmpc<S: LtvQp<3, 2, Real = f64>>(
         &p.u_ref,
         &p.dt,
         p.u_prev.as_ref().map(|u| &u[..]),
-        NmpcStart::Reference,
+        WarmStart::Cold,
     );
     let solve_time_us = t0.elapsed().as_secs_f64() * 1e6;
     let u = nmpc

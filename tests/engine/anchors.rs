@@ -181,8 +181,9 @@ fn smoothing_matches_ipopt_window_objectives() {
 fn smoothing_windows_from_ipopt_states_match_ipopt() {
     use agv_controllers::planning::smoothing::{anchor_rough_path, path_reference};
     use agv_controllers::solvers::{paper_input_set, UnicycleFista20};
-    use agv_runtime::nmpc::{Nmpc, NmpcSettings, NmpcStart};
+    use agv_runtime::nmpc::{Nmpc, NmpcSettings};
     use agv_runtime::solver::FistaSettings;
+    use agv_runtime::solver::WarmStart;
     let Some(shared) =
         crate::common::shared_dir_or_skip("smoothing_windows_from_ipopt_states_match_ipopt")
     else {
@@ -239,7 +240,7 @@ fn smoothing_windows_from_ipopt_states_match_ipopt() {
             &u_ref,
             &dt[k..k + 20],
             None,
-            NmpcStart::Reference,
+            WarmStart::Cold,
         );
         let rel = (j_ipopt - info.objective).abs() / j_ipopt.max(1e-3);
         eprintln!(

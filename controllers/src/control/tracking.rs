@@ -31,8 +31,8 @@
 //! the measured heading.
 //!
 //! # Warm start and fallback
-//! The last good plan, shifted to the current time: [`NmpcStart::Shifted`] when exactly one
-//! stage elapsed since a good solve, otherwise [`NmpcStart::Given`] with the plan shifted by the
+//! The last good plan, shifted to the current time: [`WarmStart::Shifted`] when exactly one
+//! stage elapsed since a good solve, otherwise [`WarmStart::Given`] with the plan shifted by the
 //! number of stages elapsed (the last stage repeated). A solve whose status is not
 //! [`SolveStatus::Solved`] (a non-finite value, a numerical error, an infeasible QP; with the
 //! SQP also the iteration cap) is not applied: the stage of the last good plan that covers `t`
@@ -67,8 +67,9 @@ use super::tracker::{project_command, TrackCommand, Tracker};
 use crate::planning::velocity::{Trajectory, TrajectorySample};
 use crate::solvers::{paper_input_set, realtime_dual_settings, UnicycleDual20};
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcMode, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcMode, NmpcSettings};
 use agv_runtime::setting::{non_negative, positive, BadSetting};
+use agv_runtime::solver::WarmStart;
 use agv_runtime::solver::{LtvQp, SetupError, SolveStatus};
 
 /// Horizon of the tracking MPC (the paper's `H`).
@@ -498,12 +499,12 @@ impl Tracker for TrackingMpc {
             0
         };
         let start = if !self.has_plan {
-            NmpcStart::Reference
+            WarmStart::Cold
         } else if shift == 1 && self.last_good {
-            NmpcStart::Shifted
+            WarmStart::Shifted
         } else {
             self.shifted_plan_into_warm(shift);
-            NmpcStart::Given(&self.warm)
+            WarmStart::Given(&self.warm)
         };
         let u_prev = self.u_prev;
         let info = self.nmpc.solve(

@@ -15,8 +15,9 @@ use super::map::{Cell, InflatedGrid};
 use crate::solvers::{
     paper_input_set, realtime_dual_settings, UnicycleCorridorDual20, UnicycleDual20,
 };
-use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings};
 use agv_runtime::setting::{at_least_one, positive, require, BadSetting};
+use agv_runtime::solver::WarmStart;
 use agv_runtime::solver::{LtvQp, SetupError, SolveStatus};
 
 /// Settings of Algorithm 1.
@@ -321,9 +322,9 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
         nmpc.qp_mut().set_stage_scales(&qs, &rs, &ss)?;
         set_corridor(nmpc, k, hk, true)?;
         let start = if have_guess && warm_start {
-            NmpcStart::Given(&guess)
+            WarmStart::Given(&guess)
         } else {
-            NmpcStart::Reference
+            WarmStart::Cold
         };
         let mut info = nmpc.solve(&z, &refs, &u_win, &dt, None, start);
         debug_window(k, 1.0, "", &info);
@@ -338,13 +339,13 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
                     u_win[2 * i] = settings.v_c * f;
                 }
                 set_corridor(nmpc, k, hk, false)?;
-                let free = nmpc.solve(&z, &refs, &u_win, &dt, None, NmpcStart::Reference);
+                let free = nmpc.solve(&z, &refs, &u_win, &dt, None, WarmStart::Cold);
                 debug_window(k, f, "without corridors", &free);
                 set_corridor(nmpc, k, hk, true)?;
                 let start = if free.status == SolveStatus::NumericalError {
-                    NmpcStart::Reference
+                    WarmStart::Cold
                 } else {
-                    NmpcStart::Previous
+                    WarmStart::Previous
                 };
                 info = nmpc.solve(&z, &refs, &u_win, &dt, None, start);
                 debug_window(k, f, "from it", &info);

@@ -16,7 +16,7 @@
 #![no_std]
 
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings, NmpcStart};
+use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings};
 use agv_runtime::observer::{ResoController, ResoSettings};
 use agv_runtime::real::Real;
 use agv_runtime::solver::{
@@ -285,7 +285,7 @@ pub fn run<W: Write>(
             u_flat,
             &dt,
             None,
-            NmpcStart::Shifted,
+            WarmStart::Shifted,
         );
         *count = now() - t0;
         most = most.max(info.qp_iterations);

@@ -18,7 +18,7 @@ use crate::report::{self, figures, figures::FigureData};
 use agv_controllers::planning::warehouse;
 use agv_controllers::solvers::{paper_input_set, realtime_dual_settings, UnicycleDual20};
 use agv_experiments::command_profile::CommandProfile;
-use agv_experiments::harness::write_trace_csv;
+use agv_experiments::harness::{write_trace_csv, TraceRow};
 use agv_experiments::reso_vs_pid::{run_case_traced, Case, ExperimentSettings};
 use agv_experiments::table1::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings};
@@ -65,47 +65,12 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     say!("agv: hierarchical MPC + RESO controller (Li, Ran, Xie), embedded default scenario\n")?;
 
     // 1. Engine.
-    let (z0, refs, u_ref, dt) = anchor_problem();
-    let w = UnicycleDual20::default_weights();
-    let mk =
-        || UnicycleDual20::new(w, &paper_input_set(20), realtime_dual_settings()).map_err(internal);
-    let mut sqp = Nmpc::new(
-        mk()?,
-        NmpcSettings {
-            step_tol: 1e-7,
-            ..NmpcSettings::default()
-        },
-    )
-    .map_err(internal)?;
-    let mut rti = Nmpc::new(
-        mk()?,
-        NmpcSettings {
-            mode: NmpcMode::RealTimeIteration,
-            ..NmpcSettings::default()
-        },
-    )
-    .map_err(internal)?;
-    let reps = 200;
-    let t0 = Instant::now();
-    let mut info = sqp.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
-    for _ in 1..reps {
-        info = sqp.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
-    }
-    let sqp_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
-    let t0 = Instant::now();
-    let mut rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
-    for _ in 1..reps {
-        rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Previous);
-    }
-    let rti_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
-    say!("Engine (tracking NMPC, H = 20, anchors' problem; IPOPT: J* = 0.0384907398 in 7.1 ms)")?;
-    say!("  SQP to convergence : J = {:.10}  {} SQP / {} QP iterations  {:.1} us/solve (mean of {reps})", info.objective, info.sqp_iterations, info.qp_iterations, sqp_us)?;
-    say!(
-        "  one RTI tick, warm : J = {:.10}  {:.1} us/tick\n",
-        rinfo.objective,
-        rti_us
-    )?;
-
+    let EngineCheck {
+        info,
+        rinfo,
+        sqp_us,
+        rti_us,
+    } = engine_check()?;
     tracing::info!(sqp_us, rti_us, j = info.objective, "engine checked");
     progress.inc(1);
     // 2. The paper's task on the built-in map.
@@ -316,54 +281,11 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     say!()?;
 
     // 4. Dynamics.
-    progress.set_message("RESO vs PID");
-    let settings = ExperimentSettings::default();
-    let profile = CommandProfile::mpc_like();
-    let mut cases = Vec::new();
-    let mut dyn_rows = Vec::new();
-    let mut traces = Vec::new();
-    say!("Dynamic control (RMSE of v in m/s, of omega in rad/s)")?;
-    say!(
-        "  {:<44} {:>10} {:>10} {:>10} {:>10}",
-        "case",
-        "RESO v",
-        "RESO w",
-        "PID v",
-        "PID w"
-    )?;
-    for (n, case) in [(1u32, Case::One), (2, Case::Two)] {
-        let (r, tr, tp) = run_case_traced(case, &settings, &profile).map_err(internal)?;
-        let name = if n == 1 {
-            "1: no payload, no disturbance"
-        } else {
-            "2: payload 3 M0, f_e = 0.2 M, tau_e = 0.2 I"
-        };
-        say!(
-            "  {:<44} {:>10.5} {:>10.5} {:>10.5} {:>10.5}",
-            name,
-            r.reso.v.rmse,
-            r.reso.omega.rmse,
-            r.pid.v.rmse,
-            r.pid.omega.rmse
-        )?;
-        dyn_rows.push(vec![
-            name.to_string(),
-            format!("{:.5}", r.reso.v.rmse),
-            format!("{:.5}", r.reso.omega.rmse),
-            format!("{:.5}", r.pid.v.rmse),
-            format!("{:.5}", r.pid.omega.rmse),
-        ]);
-        cases.push(json!({"case": n, "reso": {"v_rmse": r.reso.v.rmse, "omega_rmse": r.reso.omega.rmse, "v_max": r.reso.v.max, "omega_max": r.reso.omega.max},
-                          "pid": {"v_rmse": r.pid.v.rmse, "omega_rmse": r.pid.omega.rmse, "v_max": r.pid.v.max, "omega_max": r.pid.omega.max}}));
-        write_file(out, &format!("reso_case{n}.csv"), |w| {
-            write_trace_csv(&tr, w)
-        })?;
-        write_file(out, &format!("pid_case{n}.csv"), |w| {
-            write_trace_csv(&tp, w)
-        })?;
-        traces.push((n, tr, tp));
-        progress.inc(1);
-    }
+    let Dynamics {
+        cases,
+        rows: dyn_rows,
+        traces,
+    } = dynamics(out, &progress)?;
 
     let mut orig = String::from("x,y\n");
     for q in &planned.original {
@@ -466,4 +388,130 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         t_all.elapsed().as_secs_f64()
     )?;
     Ok(())
+}
+
+/// The engine's check on the anchors' problem: the NMPC by SQP to convergence and one warm
+/// RTI tick, each the mean of 200 solves, printed.
+struct EngineCheck {
+    info: agv_runtime::nmpc::NmpcInfo,
+    rinfo: agv_runtime::nmpc::NmpcInfo,
+    sqp_us: f64,
+    rti_us: f64,
+}
+
+fn engine_check() -> Result<EngineCheck, CliError> {
+    let (z0, refs, u_ref, dt) = anchor_problem();
+    let w = UnicycleDual20::default_weights();
+    let mk =
+        || UnicycleDual20::new(w, &paper_input_set(20), realtime_dual_settings()).map_err(internal);
+    let mut sqp = Nmpc::new(
+        mk()?,
+        NmpcSettings {
+            step_tol: 1e-7,
+            ..NmpcSettings::default()
+        },
+    )
+    .map_err(internal)?;
+    let mut rti = Nmpc::new(
+        mk()?,
+        NmpcSettings {
+            mode: NmpcMode::RealTimeIteration,
+            ..NmpcSettings::default()
+        },
+    )
+    .map_err(internal)?;
+    let reps = 200;
+    let t0 = Instant::now();
+    let mut info = sqp.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
+    for _ in 1..reps {
+        info = sqp.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
+    }
+    let sqp_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
+    let t0 = Instant::now();
+    let mut rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
+    for _ in 1..reps {
+        rinfo = rti.solve(&z0, &refs, &u_ref, &dt, None, WarmStart::Previous);
+    }
+    let rti_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
+    say!("Engine (tracking NMPC, H = 20, anchors' problem; IPOPT: J* = 0.0384907398 in 7.1 ms)")?;
+    say!("  SQP to convergence : J = {:.10}  {} SQP / {} QP iterations  {:.1} us/solve (mean of {reps})", info.objective, info.sqp_iterations, info.qp_iterations, sqp_us)?;
+    say!(
+        "  one RTI tick, warm : J = {:.10}  {:.1} us/tick\n",
+        rinfo.objective,
+        rti_us
+    )?;
+
+    Ok(EngineCheck {
+        info,
+        rinfo,
+        sqp_us,
+        rti_us,
+    })
+}
+
+/// RESO against PID, cases 1 and 2 (`Fig_sim_ADRC_0`, `Fig_sim_ADRC_3`): printed, their
+/// traces written to `out`.
+struct Dynamics {
+    /// summary.json's `dynamics`.
+    cases: Vec<serde_json::Value>,
+    /// The report's table.
+    rows: Vec<Vec<String>>,
+    /// Per case, the RESO's and the PID's traces (Figs. 8-9).
+    traces: Vec<(u32, Vec<TraceRow>, Vec<TraceRow>)>,
+}
+
+fn dynamics(out: &Path, progress: &indicatif::ProgressBar) -> Result<Dynamics, CliError> {
+    progress.set_message("RESO vs PID");
+    let settings = ExperimentSettings::default();
+    let profile = CommandProfile::mpc_like();
+    let mut cases = Vec::new();
+    let mut dyn_rows = Vec::new();
+    let mut traces = Vec::new();
+    say!("Dynamic control (RMSE of v in m/s, of omega in rad/s)")?;
+    say!(
+        "  {:<44} {:>10} {:>10} {:>10} {:>10}",
+        "case",
+        "RESO v",
+        "RESO w",
+        "PID v",
+        "PID w"
+    )?;
+    for (n, case) in [(1u32, Case::One), (2, Case::Two)] {
+        let (r, tr, tp) = run_case_traced(case, &settings, &profile).map_err(internal)?;
+        let name = if n == 1 {
+            "1: no payload, no disturbance"
+        } else {
+            "2: payload 3 M0, f_e = 0.2 M, tau_e = 0.2 I"
+        };
+        say!(
+            "  {:<44} {:>10.5} {:>10.5} {:>10.5} {:>10.5}",
+            name,
+            r.reso.v.rmse,
+            r.reso.omega.rmse,
+            r.pid.v.rmse,
+            r.pid.omega.rmse
+        )?;
+        dyn_rows.push(vec![
+            name.to_string(),
+            format!("{:.5}", r.reso.v.rmse),
+            format!("{:.5}", r.reso.omega.rmse),
+            format!("{:.5}", r.pid.v.rmse),
+            format!("{:.5}", r.pid.omega.rmse),
+        ]);
+        cases.push(json!({"case": n, "reso": {"v_rmse": r.reso.v.rmse, "omega_rmse": r.reso.omega.rmse, "v_max": r.reso.v.max, "omega_max": r.reso.omega.max},
+                          "pid": {"v_rmse": r.pid.v.rmse, "omega_rmse": r.pid.omega.rmse, "v_max": r.pid.v.max, "omega_max": r.pid.omega.max}}));
+        write_file(out, &format!("reso_case{n}.csv"), |w| {
+            write_trace_csv(&tr, w)
+        })?;
+        write_file(out, &format!("pid_case{n}.csv"), |w| {
+            write_trace_csv(&tp, w)
+        })?;
+        traces.push((n, tr, tp));
+        progress.inc(1);
+    }
+    Ok(Dynamics {
+        cases,
+        rows: dyn_rows,
+        traces,
+    })
 }

@@ -34,7 +34,8 @@ weak_motor, wheel_slip (for, wheel=right|left, fraction); stuck_motor (for, whee
 mpc_iteration_cap (for, iterations); mpc_failure (ticks); obstacle (m ahead, size, across)."
 )]
 pub struct Args {
-    /// Scenario: `paper` or a TOML scenario file (its load is replaced by the campaign's).
+    /// Scenario: `paper`, `tuning` (the baselines' tuning task) or a TOML scenario file (its
+    /// load is replaced by the campaign's).
     #[arg(long, default_value = "paper")]
     pub scenario: super::ScenarioArg,
     /// Noise seeds per fault and load (seeds 1..=N), 1 ..= 100; at most 600 runs in all

@@ -59,7 +59,8 @@ pub enum TimingArg {
     after_help = "Examples:\n  agv simulate --scenario paper --seed 1 --out out/sim\n  agv simulate --scenario scenarios/tour.toml --out out/tour\n  agv simulate --fault dropout@10,for=2 --fault payload_step@30,kg=90 --out out/faulted"
 )]
 pub struct Args {
-    /// Scenario: `paper` (Fig. 3 on the built-in warehouse map) or a TOML scenario file
+    /// Scenario: `paper` (Fig. 3 on the built-in warehouse map), `tuning` (the baselines'
+    /// tuning task) or a TOML scenario file
     /// (see scenarios/default.toml).
     #[arg(long, default_value = "paper")]
     pub scenario: super::ScenarioArg,

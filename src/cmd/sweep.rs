@@ -42,7 +42,8 @@ pub enum DriveArg {
     after_help = "Examples:\n  agv sweep --out out/sweep\n  agv sweep --payloads 0,45,90 --disturbances 0,0.1,0.2 --seeds 8 --drive voltage --out out/sweep"
 )]
 pub struct Args {
-    /// Scenario: `paper` (the task A -> B -> C on the built-in map) or a TOML scenario file
+    /// Scenario: `paper` (the task A -> B -> C on the built-in map), `tuning` or a TOML
+    /// scenario file
     /// (its map, waypoints, vehicle, controller and noise; its load is replaced by the sweep's).
     #[arg(long, default_value = "paper")]
     pub scenario: super::ScenarioArg,

@@ -32,7 +32,7 @@ use super::output::say;
 use super::CliError;
 use crate::report::figures::{self, FigureData, HierarchyRun};
 use agv_controllers::control::tracking::{StepTiming, TrackingSettings};
-use agv_controllers::planning::route::{plan_route, RouteError};
+use agv_controllers::planning::route::{plan_route, PlannedRoute, RouteError};
 use agv_experiments::scenario_file::{MapSource, Scenario};
 use agv_experiments::table1::{run_scheme, ScenarioSettings, Scheme};
 use agv_runtime::vehicle::Actuation;
@@ -259,33 +259,12 @@ pub fn run(a: Args) -> Result<(), CliError> {
         progress.inc(1);
     }
     // The same loads with the faults, supervised: their rows and every transition.
-    let mut fault_rows = Vec::new();
-    if !faults.is_empty() {
+    let fault_rows = if faults.is_empty() {
+        Vec::new()
+    } else {
         progress.set_message("fault runs");
-        let mut events = Vec::new();
-        for load in loads {
-            let hs = HierarchySettings {
-                load,
-                ..scenario.hierarchy
-            };
-            let r = run_with_faults(&plan, &hs, &faults)
-                .map_err(|e| CliError::Internal(e.to_string()))?;
-            let name = load.scheme_key();
-            for e in &r.events {
-                events.push((name.clone(), *e));
-            }
-            let mut row = super::faults::report_json(&r);
-            row["load"] = json!(name);
-            fault_rows.push(row);
-        }
-        super::write_file(&a.out, "events.csv", |w| {
-            writeln!(w, "load,t,from,to,reason")?;
-            for (load, e) in &events {
-                writeln!(w, "{load},{e}")?;
-            }
-            Ok(())
-        })?;
-    }
+        fault_runs(&a.out, &plan, &scenario.hierarchy, &loads, &faults)?
+    };
     progress.set_message("figures");
     let map_name = match &scenario.map_source {
         MapSource::Builtin(_) => "built-in warehouse map".to_string(),
@@ -332,4 +311,37 @@ pub fn run(a: Args) -> Result<(), CliError> {
     }
     say!("{}", super::output::json_text(&out)?)?;
     Ok(())
+}
+
+/// The hierarchy for each of `loads` with `faults`, supervised: summary.json's rows, and
+/// every supervisor transition into `events.csv` in `out`.
+fn fault_runs(
+    out: &std::path::Path,
+    plan: &PlannedRoute,
+    hierarchy: &HierarchySettings,
+    loads: &[Load],
+    faults: &[agv_sim::faults::Fault],
+) -> Result<Vec<Value>, CliError> {
+    let mut rows = Vec::new();
+    let mut events = Vec::new();
+    for &load in loads {
+        let hs = HierarchySettings { load, ..*hierarchy };
+        let r =
+            run_with_faults(plan, &hs, faults).map_err(|e| CliError::Internal(e.to_string()))?;
+        let name = load.scheme_key();
+        for e in &r.events {
+            events.push((name.clone(), *e));
+        }
+        let mut row = super::faults::report_json(&r);
+        row["load"] = json!(name);
+        rows.push(row);
+    }
+    super::write_file(out, "events.csv", |w| {
+        writeln!(w, "load,t,from,to,reason")?;
+        for (load, e) in &events {
+            writeln!(w, "{load},{e}")?;
+        }
+        Ok(())
+    })?;
+    Ok(rows)
 }

@@ -78,7 +78,7 @@ fn a_wheel_bound_is_honoured_below_the_vehicles_limit_and_refused_above() {
 #[test]
 fn the_adaptation_and_the_envelope_are_the_controllers_to_set() {
     let mut s = HierarchyControllerSettings::default();
-    s.reso.envelope = Some(VelocityEnvelope::new(0.4, 0.8, 0.25, 0.6));
+    s.reso.envelope = Some(VelocityEnvelope::new(s.tracking.limits));
     assert_eq!(refused(s), "reso.envelope");
     let mut s = HierarchyControllerSettings::default();
     s.reso.adaptation = HierarchyControllerSettings::default()

@@ -382,7 +382,7 @@ impl HierarchyControllerSettings {
         let envelope = self.speed_limiter.then(|| VelocityEnvelope {
             gain: LIMITER_GAIN,
             margin: LIMITER_MARGIN,
-            ..VelocityEnvelope::new(l.v_max, l.w_max, l.k_vw, l.v_lim)
+            ..VelocityEnvelope::new(l)
         });
         ResoSettings {
             wheel_output_max: wheel_max,

@@ -4,6 +4,7 @@
 use super::adaptive::{PayloadAdaptation, PayloadEstimator};
 use super::error::{negative_gain, ResoError};
 use super::reso::{ChannelSettings, ChannelStep, Discretisation, ResoChannel};
+use crate::limits::KinematicLimits;
 use crate::real::Real;
 use crate::setting::{positive, require, BadSetting};
 
@@ -52,14 +53,11 @@ pub enum CommandDerivative {
 /// `1 + margin`. Inside the limits with the command steady the barrier is not active.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VelocityEnvelope {
-    /// Largest |v| (m/s). Must be > 0.
-    pub v_max: f64,
-    /// Largest |omega| (rad/s). Must be > 0.
-    pub w_max: f64,
-    /// `k_vw` of the diamond (m). Must be finite and >= 0 (0: no diamond).
-    pub k_vw: f64,
-    /// `v_lim` of the diamond (m/s). Must be > 0.
-    pub v_lim: f64,
+    /// The limits kept: `v_max`, `w_max` and the diamond's `k_vw`, `v_lim` (the same
+    /// [`KinematicLimits`] the planners and the MPC take; `v_min` is not used, the envelope is
+    /// symmetric in `v`). `v_max`, `w_max`, `v_lim` must be > 0, `k_vw` finite and >= 0 (0: no
+    /// diamond).
+    pub limits: KinematicLimits,
     /// Barrier gain (1/s). Must be > 0. Default 5 (the paper's `|K|`).
     pub gain: f64,
     /// Caps at `(1 + margin)` times the limits. Must be in `[-0.5, 0.5]`. Default 0.
@@ -67,13 +65,10 @@ pub struct VelocityEnvelope {
 }
 
 impl VelocityEnvelope {
-    /// The limits `v_max`, `w_max`, `k_vw`, `v_lim` with the default gain and margin.
-    pub fn new(v_max: f64, w_max: f64, k_vw: f64, v_lim: f64) -> Self {
+    /// `limits` kept with the default gain and margin.
+    pub fn new(limits: KinematicLimits) -> Self {
         Self {
-            v_max,
-            w_max,
-            k_vw,
-            v_lim,
+            limits,
             gain: 5.0,
             margin: 0.0,
         }
@@ -84,15 +79,16 @@ impl VelocityEnvelope {
     /// # Errors
     /// [`BadSetting`] naming the first bad field, prefixed `envelope.`.
     pub fn validate(&self) -> Result<(), BadSetting> {
-        positive("envelope.v_max", self.v_max)?;
-        positive("envelope.w_max", self.w_max)?;
+        let l = &self.limits;
+        positive("envelope.v_max", l.v_max)?;
+        positive("envelope.w_max", l.w_max)?;
         require(
-            self.k_vw.is_finite() && self.k_vw >= 0.0,
+            l.k_vw.is_finite() && l.k_vw >= 0.0,
             "envelope.k_vw",
-            self.k_vw,
+            l.k_vw,
             "must be finite and >= 0",
         )?;
-        positive("envelope.v_lim", self.v_lim)?;
+        positive("envelope.v_lim", l.v_lim)?;
         positive("envelope.gain", self.gain)?;
         require(
             (-0.5..=0.5).contains(&self.margin),
@@ -394,7 +390,14 @@ impl<T: Real> ResoController<T> {
         };
         let envelope = s.envelope.map(|e| {
             let m = 1.0 + e.margin;
-            [e.v_max * m, e.w_max * m, e.k_vw, e.v_lim * m, e.gain].map(T::from_f64)
+            [
+                e.limits.v_max * m,
+                e.limits.w_max * m,
+                e.limits.k_vw,
+                e.limits.v_lim * m,
+                e.gain,
+            ]
+            .map(T::from_f64)
         });
         Ok(Self {
             settings,

@@ -337,17 +337,13 @@ fn solve_dual(p: &Problem, max_iter: usize, repeats: usize) -> Result<QpResult, 
             Row::Dense(k) => format!("G[{}]", p.a_origin[k]),
         }
     };
-    let status = info.status;
-    let solved = status == Status::Solved;
+    let solved = info.status == Status::Solved;
     Ok(QpResult {
         u: qp.solution().to_vec(),
         info: SolveInfo {
-            status,
-            iterations: info.iterations,
-            primal_residual: info.primal_residual,
-            dual_residual: info.dual_residual,
             objective: info.objective + p.c0,
             solve_time_s,
+            ..info
         },
         setup_time_s,
         solve_time_s,

@@ -466,6 +466,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for ActiveS
             dual_residual: T::ZERO,
             objective: T::NAN,
             solve_time_s: 0.0,
+            active: 0,
         }
     }
 }

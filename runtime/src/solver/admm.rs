@@ -454,6 +454,7 @@ impl<const NX: usize, const NU: usize> Algorithm<NX, NU, f64> for Admm {
             dual_residual: rd,
             objective: f64::NAN,
             solve_time_s: 0.0,
+            active: 0,
         }
     }
 }

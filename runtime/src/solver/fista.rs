@@ -331,6 +331,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Fista<T
             dual_residual: res,
             objective: T::NAN,
             solve_time_s: 0.0,
+            active: 0,
         }
     }
 }

@@ -61,6 +61,8 @@ pub struct SolveInfo<T = f64> {
     pub objective: T,
     /// Wall time of the solve in seconds (0 when timing is off or there is no clock).
     pub solve_time_s: f64,
+    /// Size of the final working set (the active-set methods; 0 for FISTA and ADMM).
+    pub active: usize,
 }
 
 impl<T: Real> SolveInfo<T> {
@@ -72,6 +74,7 @@ impl<T: Real> SolveInfo<T> {
             dual_residual: T::INFINITY,
             objective: T::NAN,
             solve_time_s: 0.0,
+            active: 0,
         }
     }
 

@@ -297,6 +297,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
             dual_residual: info.dual_residual,
             objective: T::NAN,
             solve_time_s: 0.0,
+            active: info.active,
         }
     }
 

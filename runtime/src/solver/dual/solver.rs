@@ -137,6 +137,7 @@ impl<T: Real> State<T> {
                 objective: T::NAN,
                 primal_residual: T::ZERO,
                 dual_residual: T::ZERO,
+                solve_time_s: 0.0,
                 active: 0,
             },
         }

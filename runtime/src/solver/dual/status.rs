@@ -2,6 +2,8 @@
 
 use core::fmt;
 
+use crate::solver::status::SolveInfo;
+
 /// Outcome of a solve: the engine's one status type ([`SolveStatus`]), read the same way
 /// from the stand-alone dual and through the condensed core. For the stand-alone dual:
 /// [`Status::Solved`] is a KKT point (solution, multipliers and working set usable);
@@ -30,24 +32,15 @@ pub enum Start<'a> {
     Warm(&'a [u16]),
 }
 
-/// Result of a solve. The solution and multipliers are read from the solver.
-#[must_use]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Info<T> {
-    /// Outcome.
-    pub status: Status,
-    /// Iterations (constraints added or removed, plus the final check).
-    pub iterations: usize,
-    /// `0.5 U'PU + q'U` at the solution (NaN unless solved).
-    pub objective: T,
-    /// Largest normalised violation `(a'U - b) / ||a||` over every constraint, the working
-    /// set's included (0 when none is violated).
-    pub primal_residual: T,
-    /// Largest `-lambda` over the working set (0 when all are nonnegative).
-    pub dual_residual: T,
-    /// Size of the final working set.
-    pub active: usize,
-}
+/// Result of a stand-alone dual solve: the engine's one report shape ([`SolveInfo`]). The
+/// solution and multipliers are read from the solver. Here `iterations` counts the
+/// constraints added or removed plus the final check; `objective` is `0.5 U'PU + q'U` at the
+/// solution (NaN unless solved); `primal_residual` the largest normalised violation
+/// `(a'U - b) / ||a||` over every constraint, the working set's included (0 when none is
+/// violated); `dual_residual` the largest `-lambda` over the working set (0 when all are
+/// nonnegative); `active` the size of the final working set; `solve_time_s` 0 (the
+/// stand-alone solver reads no clock).
+pub type Info<T = f64> = SolveInfo<T>;
 
 /// Bit marking the lower side of a bound in a constraint code.
 pub const LOWER: u16 = 0x8000;

@@ -561,6 +561,7 @@ impl<'a, T: Real> Ctx<'a, T> {
             objective,
             primal_residual,
             dual_residual,
+            solve_time_s: 0.0,
             active: k,
         };
         self.st.info = info;

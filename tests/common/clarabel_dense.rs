@@ -1,7 +1,7 @@
 //! Clarabel (tolerances 1e-9) set up on a dense QP `min 0.5 U'PU + q'U, lb <= U <= ub,
 //! G U <= h`: the one conversion the tests and the benchmarks share (`benches/solvers.rs`
-//! includes this file). Rows with an infinite right-hand side and infinite bounds are left
-//! out.
+//! includes this file). Rows whose right-hand side is `+inf` and infinite bounds are left out
+//! (a row at `-inf` stays: it makes the QP infeasible, as it should).
 
 use agv_runtime::solver::DenseQp;
 use clarabel::algebra::CscMatrix;
@@ -24,7 +24,7 @@ pub fn clarabel_solver(d: &DenseQp, max_iter: u32) -> DefaultSolver<f64> {
     let p = CscMatrix::new_from_triplets(n, n, pi, pj, pv);
     let (mut ai, mut aj, mut av, mut b) = (vec![], vec![], vec![], vec![]);
     let mut row = 0;
-    for (g, &h) in d.g.iter().zip(&d.h).filter(|(_, h)| h.is_finite()) {
+    for (g, &h) in d.g.iter().zip(&d.h).filter(|(_, h)| **h != f64::INFINITY) {
         for (j, &x) in g.iter().enumerate() {
             if x != 0.0 {
                 ai.push(row);

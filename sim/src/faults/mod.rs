@@ -25,8 +25,8 @@
 //! | `mpc_failure` | `ticks` (2) | the MPC's solve discarded as failed for `ticks` high-level ticks |
 //! | `obstacle` | `m` (2), `size` (0.4), `across` (`size`) | a box on the planned path `m` ahead of the vehicle (its centre, along the reference; its near face at least [`MIN_OBSTACLE_AHEAD_M`]), `size` deep and `across` wide; sensed within [`SENSING_RANGE_M`] |
 //!
-//! * [`spec`](self): the faults ([`Fault`], [`FaultSpec`] with each kind's sizes typed,
-//!   `KIND@T` read and written), in `spec.rs`;
+//! * the faults ([`Fault`], [`FaultSpec`] with each kind's sizes typed, `KIND@T` read and
+//!   written), in `spec.rs`;
 //! * the injector ([`FaultInjector`]) that applies them around the controller, in
 //!   `inject.rs`;
 //! * a run with faults and its score ([`run_with_faults`], [`FaultRunReport`]), in `run.rs`.

@@ -92,24 +92,6 @@ impl FaultKind {
     fn parse(s: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|k| k.as_str() == s)
     }
-
-    /// The keys this kind takes (besides `for`).
-    fn keys(self) -> &'static [&'static str] {
-        match self {
-            FaultKind::Jump => &["m", "rad"],
-            FaultKind::NoiseBurst => &["std"],
-            FaultKind::PayloadStep => &["kg"],
-            FaultKind::ForceStep | FaultKind::Impulse => &["n", "nm"],
-            FaultKind::TorqueSaturation => &["fraction"],
-            FaultKind::WeakMotor | FaultKind::WheelSlip => &["wheel", "fraction"],
-            FaultKind::StuckMotor => &["wheel"],
-            FaultKind::TickJitter => &["ms"],
-            FaultKind::MpcIterationCap => &["iterations"],
-            FaultKind::MpcFailure => &["ticks"],
-            FaultKind::Obstacle => &["m", "size", "across"],
-            _ => &[],
-        }
-    }
 }
 
 /// One of the two driven wheels.
@@ -415,7 +397,7 @@ impl Fault {
             }
             let Some(slot) = given[..count].iter_mut().find(|(key, _)| *key == k) else {
                 let mut keys = vec!["for"];
-                keys.extend_from_slice(kind.keys());
+                keys.extend(given[..count].iter().map(|(key, _)| *key));
                 return Err(bad(format!(
                     "unknown key `{k}` for {}; known: {}",
                     kind.as_str(),

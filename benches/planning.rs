@@ -266,7 +266,7 @@ fn bench_smoothing_on_map(c: &mut Criterion) {
                 let (mut solves, mut sqp) = (0usize, 0usize);
                 let s = smooth_on_map_observed(&tour, &grid, &set, &mut |_, info| {
                     solves += 1;
-                    sqp += info.sqp_iterations;
+                    sqp += info.iterations;
                 })
                 .expect("smooths");
                 eprintln!(

@@ -30,7 +30,7 @@ use agv_controllers::solvers::{
 };
 use agv_experiments::testing::{tracking_qp, tracking_sequence, TrackingFixture};
 use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings};
-use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Start, Status};
+use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Status};
 use agv_runtime::solver::{
     ActiveSetQp, ActiveSetSettings, AdmmQp, Condenser, DenseQp, FistaQp, InputSet, LtvQp,
     WarmStart, Weights,
@@ -96,7 +96,11 @@ impl Split {
         s
     }
 
-    fn solve(&self, s: &mut Solver, start: Start) -> agv_runtime::solver::dual::Info<f64> {
+    fn solve(
+        &self,
+        s: &mut Solver,
+        start: WarmStart<'_, f64>,
+    ) -> agv_runtime::solver::dual::Info<f64> {
         s.solve(&self.d.q, &self.d.lb, &self.d.ub, &self.hin, &self.b, start)
     }
 }
@@ -119,7 +123,7 @@ fn clarabel_for(d: &DenseQp) -> clarabel::solver::DefaultSolver<f64> {
 fn bench_dual(c: &mut Criterion, sp: &Split) {
     use clarabel::solver::IPSolver;
     let mut s = sp.solver();
-    let info = sp.solve(&mut s, Start::Cold);
+    let info = sp.solve(&mut s, WarmStart::Cold);
     assert_eq!(info.status, Status::Solved, "{}", sp.name);
     let u = s.solution().to_vec();
     let kkt = s
@@ -129,7 +133,7 @@ fn bench_dual(c: &mut Criterion, sp: &Split) {
     cl.solve();
     let j = info.objective + sp.d.c0;
     let jc = cl.solution.obj_val + sp.d.c0;
-    let hot = sp.solve(&mut s, Start::Hot);
+    let hot = sp.solve(&mut s, WarmStart::Previous);
     eprintln!(
         "accuracy qp/dual/{}: {} iterations cold, {} hot, J = {j:.12} (Clarabel {jc:.12}, difference {:.1e}), KKT certificate {kkt:.1e}, max|U - U_Clarabel| {:.1e}",
         sp.name,
@@ -139,10 +143,10 @@ fn bench_dual(c: &mut Criterion, sp: &Split) {
         max_err(&u, &cl.solution.x)
     );
     c.bench_function(&format!("qp/dual_cold/{}", sp.name), |b| {
-        b.iter(|| black_box(sp.solve(&mut s, Start::Cold)))
+        b.iter(|| black_box(sp.solve(&mut s, WarmStart::Cold)))
     });
     c.bench_function(&format!("qp/dual_hot/{}", sp.name), |b| {
-        b.iter(|| black_box(sp.solve(&mut s, Start::Hot)))
+        b.iter(|| black_box(sp.solve(&mut s, WarmStart::Previous)))
     });
     c.bench_function(&format!("qp/dual_newp/{}", sp.name), |b| {
         b.iter(|| {
@@ -150,7 +154,7 @@ fn bench_dual(c: &mut Criterion, sp: &Split) {
             if !sp.a.is_empty() {
                 s.set_dense_rows(black_box(&sp.a)).unwrap();
             }
-            black_box(sp.solve(&mut s, Start::Cold))
+            black_box(sp.solve(&mut s, WarmStart::Cold))
         })
     });
     // Clarabel, like with like: solve only (its set-up cached) and set-up + solve.
@@ -227,7 +231,7 @@ fn bench_others(c: &mut Criterion, sp: &Split) {
     let set: InputSet<2> = paper_input_set(h);
     let w = Weights::<3, 2>::diagonal([1.0; 3], [1.0; 2], [0.0; 2]);
     let mut dual = sp.solver();
-    let _ = sp.solve(&mut dual, Start::Cold);
+    let _ = sp.solve(&mut dual, WarmStart::Cold);
     let u_star = dual.solution().to_vec();
     let u_ref: Vec<f64> = (0..h).flat_map(|_| [0.4, 0.25]).collect();
     let (p, q, c0) = (&sp.d.p, &sp.d.q, sp.d.c0);
@@ -285,7 +289,7 @@ fn bench_sequence(c: &mut Criterion) {
     let mut s = seq[0].solver();
     let step = |s: &mut Solver, sp: &Split| {
         s.set_hessian(&sp.d.p).unwrap();
-        sp.solve(s, Start::Hot)
+        sp.solve(s, WarmStart::Previous)
     };
     let (mut times, mut most, mut total) = (Vec::new(), 0, 0);
     for _ in 0..5 {
@@ -304,7 +308,7 @@ fn bench_sequence(c: &mut Criterion) {
     for sp in &seq {
         let _ = step(&mut s, sp);
         cold.set_hessian(&sp.d.p).unwrap();
-        let _ = sp.solve(&mut cold, Start::Cold);
+        let _ = sp.solve(&mut cold, WarmStart::Cold);
         worst = worst.max(max_err(s.solution(), cold.solution()));
     }
     let (p50, p99, max) = percentiles(times);
@@ -389,10 +393,10 @@ fn bench_tick(c: &mut Criterion) {
     c.bench_function("tick/factor/H20", |b| {
         b.iter(|| s.set_hessian(black_box(&sp.d.p)).unwrap())
     });
-    let _ = sp.solve(&mut s, Start::Cold);
+    let _ = sp.solve(&mut s, WarmStart::Cold);
     let ws: Vec<u16> = s.working_set().to_vec();
     c.bench_function("tick/solve/H20", |b| {
-        b.iter(|| black_box(sp.solve(&mut s, Start::Warm(black_box(&ws)))))
+        b.iter(|| black_box(sp.solve(&mut s, WarmStart::WorkingSet(black_box(&ws)))))
     });
     for h in [10, 40, 80] {
         c.bench_function(&format!("condense/H{h}"), |b| {
@@ -425,7 +429,7 @@ fn bench_nmpc<S: LtvQp<3, 2, Real = f64>>(c: &mut Criterion, h: usize, qp: S) {
     let info = nmpc.solve(&fx.z0, &refs, &u_ref, &dt, None, WarmStart::Cold);
     eprintln!(
         "nmpc/tracking/H{h}: {:?}, {} SQP, {} QP iterations, J = {:.10}",
-        info.status, info.sqp_iterations, info.qp_iterations, info.objective
+        info.status, info.iterations, info.qp_iterations, info.objective
     );
     c.bench_function(&format!("nmpc/tracking/H{h}"), |b| {
         b.iter(|| {

@@ -158,14 +158,14 @@ fn windows<S: LtvQp<3, 2, Real = f64>>(
             println!(
                 "window k={k:3}: {:?} SQP {:2} QP it {:6} ({:6.0}/SQP) J {:.9} {:.3} ms",
                 info.status,
-                info.sqp_iterations,
+                info.iterations,
                 info.qp_iterations,
-                info.qp_iterations as f64 / info.sqp_iterations as f64,
+                info.qp_iterations as f64 / info.iterations as f64,
                 info.objective,
                 el * 1e3
             );
         }
-        tot_sqp += info.sqp_iterations;
+        tot_sqp += info.iterations;
         tot_qp += info.qp_iterations;
         tot_t += el;
         let keep = if k + hk == n - 1 { hk } else { 10 };

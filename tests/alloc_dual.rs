@@ -6,7 +6,7 @@ mod common;
 mod counting;
 #[path = "engine/dual/fixtures.rs"]
 mod fixtures;
-use agv_runtime::solver::dual::Start;
+use agv_runtime::solver::WarmStart;
 use counting::allocations;
 use fixtures::{gen, Qp};
 
@@ -30,19 +30,19 @@ fn a_thousand_setup_and_solve_cycles_allocate_nothing() {
         s.set_hessian(&qp.p).unwrap();
         s.set_dense_rows(&qp.a).unwrap();
         let start = match cycle % 4 {
-            0 => Start::Cold,
-            1 => Start::Hot,
-            2 => Start::Warm(&warm),
+            0 => WarmStart::Cold,
+            1 => WarmStart::Previous,
+            2 => WarmStart::WorkingSet(&warm),
             _ => {
                 s.shift_working_set(true);
-                Start::Hot
+                WarmStart::Previous
             }
         };
         solved += qp.solve(s, start).is_usable_count();
-        let _ = s.solve_timed(qp.data(), Start::Hot, &mut || false);
+        let _ = s.solve_timed(qp.data(), WarmStart::Previous, &mut || false);
         let _ = qp.kkt(s);
         if k == 1 {
-            let _ = infeasible.solve(s, Start::Cold);
+            let _ = infeasible.solve(s, WarmStart::Cold);
         }
     }
     let after = allocations();

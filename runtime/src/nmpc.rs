@@ -10,7 +10,7 @@
 
 use crate::real::Real;
 use crate::setting::{at_least_one, non_negative, BadSetting};
-use crate::solver::{DefaultBuffer, LtvQp, SetupError, SolveStatus, WarmStart};
+use crate::solver::{DefaultBuffer, Iterate, LtvQp, SetupError, SolveInfo, SolveStatus, WarmStart};
 
 /// How many SQP iterations to run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,22 +69,6 @@ impl NmpcSettings {
         non_negative("obj_tol", self.obj_tol)?;
         non_negative("step_tol", self.step_tol)
     }
-}
-
-/// What an NMPC solve reports.
-#[must_use]
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NmpcInfo<T = f64> {
-    /// `Solved` when the SQP converged (or, for RTI, its one QP solved).
-    pub status: SolveStatus,
-    /// SQP iterations (QP solves).
-    pub sqp_iterations: usize,
-    /// QP iterations over all SQP iterations.
-    pub qp_iterations: usize,
-    /// The nonlinear cost `J` of the returned inputs (rollout of the nonlinear model).
-    pub objective: T,
-    /// Last input step `||U_{k+1} - U_k||_inf`.
-    pub step: T,
 }
 
 /// The unicycle NMPC over a condensed QP solver `S` with 3 states and 2 inputs, its own
@@ -396,16 +380,14 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
         dt: &[S::Real],
         u_prev: Option<&[S::Real]>,
         start: WarmStart<'_, S::Real>,
-    ) -> NmpcInfo<S::Real> {
+    ) -> SolveInfo<S::Real> {
         type R<S> = <S as LtvQp<3, 2>>::Real;
         let h = self.h;
         assert!(refs.len() == 3 * h && u_ref.len() == 2 * h && dt.len() == h);
-        let bad = NmpcInfo {
-            status: SolveStatus::NumericalError,
-            sqp_iterations: 0,
-            qp_iterations: 0,
+        let bad = SolveInfo {
             objective: R::<S>::NAN,
-            step: R::<S>::NAN,
+            primal_residual: R::<S>::NAN,
+            ..SolveInfo::with_status(SolveStatus::NumericalError)
         };
         if z0
             .iter()
@@ -445,13 +427,8 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
             NmpcMode::Sqp => settings.max_sqp_iter,
             NmpcMode::RealTimeIteration => 1,
         };
-        let mut info = NmpcInfo {
-            status: SolveStatus::MaxIterations,
-            sqp_iterations: 0,
-            qp_iterations: 0,
-            objective: R::<S>::NAN,
-            step: R::<S>::INFINITY,
-        };
+        // Every iterate lies in the input set (see the start above).
+        let mut info = SolveInfo::with_status(SolveStatus::MaxIterations(Iterate::InInputSet));
         let want_exact = settings.exact_hessian && settings.mode == NmpcMode::Sqp;
         let mut exact = want_exact;
         rollout_into(z0, v.u, dt, v.z);
@@ -482,8 +459,10 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
                 WarmStart::Given(v.u)
             };
             let qi = qp.solve_flat(z0, refs, u_ref, u_prev, warm);
-            info.sqp_iterations = it + 1;
+            info.iterations = it + 1;
             info.qp_iterations += qi.iterations;
+            info.dual_residual = qi.dual_residual;
+            info.active = qi.active;
             // No usable QP step: a non-finite value, no model, or linearised constraints
             // that no input satisfies (the QP's solution is then not of this QP).
             if matches!(
@@ -502,7 +481,7 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
                 v.u.iter()
                     .zip(qp.solution_flat())
                     .fold(R::<S>::ZERO, |m, (u, s)| m.max((*s - *u).abs()));
-            info.step = full;
+            info.primal_residual = full;
             if settings.mode == NmpcMode::RealTimeIteration || !settings.line_search {
                 // The real-time iteration's one step: a capped QP's iterate that costs more
                 // than the start is dropped for the start (in the input set), the better
@@ -575,7 +554,7 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
             }
             if it + 1 == max_it {
                 info.status = if qp_ok {
-                    SolveStatus::MaxIterations
+                    SolveStatus::MaxIterations(Iterate::InInputSet)
                 } else {
                     qi.status
                 };

@@ -261,7 +261,7 @@ pub fn simulate<T: Tracker + ?Sized>(
             measured,
             command: [cmd.v, cmd.w],
             velocity: [vehicle.v, vehicle.w],
-            fallback: cmd.fallback,
+            fallback: cmd.status != agv_controllers::control::tracker::CommandStatus::Solved,
         });
         let (vc, wc) = if cmd.v.is_finite() && cmd.w.is_finite() {
             (cmd.v, cmd.w)

@@ -313,7 +313,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
             "Engine".to_string(),
             format!(
                 "Tracking NMPC (H = 20) on the anchors' problem: J = {:.10} (IPOPT 0.0384907398), {} SQP / {} QP iterations, {:.1} us per solve; one warm real-time iteration {:.1} us.\n",
-                info.objective, info.sqp_iterations, info.qp_iterations, sqp_us, rti_us
+                info.objective, info.iterations, info.qp_iterations, sqp_us, rti_us
             ),
         ),
         (
@@ -371,7 +371,7 @@ pub fn run(out: &Path) -> Result<(), CliError> {
     write_file(out, "report.md", |w| w.write_all(md.as_bytes()))?;
     progress.finish_and_clear();
     let summary = json!({
-        "engine": {"J": info.objective, "sqp_iterations": info.sqp_iterations, "qp_iterations": info.qp_iterations, "sqp_solve_us": sqp_us, "rti_tick_us": rti_us, "rti_J": rinfo.objective},
+        "engine": {"J": info.objective, "sqp_iterations": info.iterations, "qp_iterations": info.qp_iterations, "sqp_solve_us": sqp_us, "rti_tick_us": rti_us, "rti_J": rinfo.objective},
         "planning": {"status": planned.status.as_str(), "original_length_m": planned.original_length_m, "smoothed_length_m": planned.smoothed_length_m,
                      "planning_time_ms": planned.planning_time_ms, "smoothing_time_ms": planned.smoothing_time_ms, "max_deviation_m": planned.max_deviation_m,
                      "min_clearance_m": planned.min_clearance_m, "duration_s": planned.trajectory.duration()},
@@ -393,8 +393,8 @@ pub fn run(out: &Path) -> Result<(), CliError> {
 /// The engine's check on the anchors' problem: the NMPC by SQP to convergence and one warm
 /// RTI tick, each the mean of 200 solves, printed.
 struct EngineCheck {
-    info: agv_runtime::nmpc::NmpcInfo,
-    rinfo: agv_runtime::nmpc::NmpcInfo,
+    info: agv_runtime::solver::SolveInfo,
+    rinfo: agv_runtime::solver::SolveInfo,
     sqp_us: f64,
     rti_us: f64,
 }
@@ -434,7 +434,7 @@ fn engine_check() -> Result<EngineCheck, CliError> {
     }
     let rti_us = t0.elapsed().as_secs_f64() * 1e6 / reps as f64;
     say!("Engine (tracking NMPC, H = 20, anchors' problem; IPOPT: J* = 0.0384907398 in 7.1 ms)")?;
-    say!("  SQP to convergence : J = {:.10}  {} SQP / {} QP iterations  {:.1} us/solve (mean of {reps})", info.objective, info.sqp_iterations, info.qp_iterations, sqp_us)?;
+    say!("  SQP to convergence : J = {:.10}  {} SQP / {} QP iterations  {:.1} us/solve (mean of {reps})", info.objective, info.iterations, info.qp_iterations, sqp_us)?;
     say!(
         "  one RTI tick, warm : J = {:.10}  {:.1} us/tick\n",
         rinfo.objective,

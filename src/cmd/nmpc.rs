@@ -10,11 +10,10 @@ use agv_controllers::solvers::{
     UnicycleActiveSet20, UnicycleAdmm20, UnicycleDual20, UnicycleFista20,
 };
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings};
-use agv_runtime::solver::WarmStart;
+use agv_runtime::nmpc::{Nmpc, NmpcSettings};
 use agv_runtime::solver::{
     ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, DualQpSolver, DualSettings, FistaQp,
-    FistaSettings, InputSet, LtvQp, Weights,
+    FistaSettings, InputSet, LtvQp, SolveInfo, WarmStart, Weights,
 };
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -46,7 +45,7 @@ pub struct NmpcResult {
     /// Predicted states `z_1..z_H` (nonlinear rollout).
     pub z: Vec<[f64; 3]>,
     /// What the NMPC reported.
-    pub info: NmpcInfo,
+    pub info: SolveInfo,
     /// Wall time of the solve in microseconds.
     pub solve_time_us: f64,
 }
@@ -268,7 +267,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         "U": r.u,
         "Z": r.z,
         "J": r.info.objective,
-        "sqp_iterations": r.info.sqp_iterations,
+        "sqp_iterations": r.info.iterations,
         "qp_iterations": r.info.qp_iterations,
         "solve_time_us": r.solve_time_us,
         "status": r.info.status.as_str(),

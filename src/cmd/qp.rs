@@ -4,7 +4,7 @@
 use super::json::{f64_key, mat_key, parse_object, read_object, vec_key, Object};
 use super::output::say;
 use super::CliError;
-use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Row, Start, Status};
+use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Row, Status};
 use agv_runtime::solver::{
     ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, FistaQp, FistaSettings, InputSet,
     SolveInfo, WarmStart, Weights,
@@ -312,7 +312,7 @@ fn solve_dual(p: &Problem, max_iter: usize, repeats: usize) -> Result<QpResult, 
                 h: &p.h,
                 b: &p.b,
             },
-            Start::Cold,
+            WarmStart::Cold,
             &mut expired,
         )
     };

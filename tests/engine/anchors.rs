@@ -95,7 +95,7 @@ fn nmpc_anchor_reproduces_ipopt_objective() {
     assert!(r.info.objective <= 0.03849073985 * (1.0 + 1e-9));
     // The real-time iteration is one QP: close, not equal (one linearisation).
     let rti = nmpc::solve(&p, true, qp::QpSolverKind::Dual).expect("solves");
-    assert_eq!(rti.info.sqp_iterations, 1);
+    assert_eq!(rti.info.iterations, 1);
     assert!((rti.info.objective - r.info.objective).abs() / r.info.objective < 0.01);
 }
 
@@ -245,7 +245,7 @@ fn smoothing_windows_from_ipopt_states_match_ipopt() {
         let rel = (j_ipopt - info.objective).abs() / j_ipopt.max(1e-3);
         eprintln!(
             "window {w}: ours {:.10} IPOPT {j_ipopt:.10} rel {rel:.2e} ({:?}, {} SQP)",
-            info.objective, info.status, info.sqp_iterations
+            info.objective, info.status, info.iterations
         );
         worst = worst.max(rel);
     }

@@ -22,7 +22,8 @@
 use super::obstacles::{CollisionMonitor, CollisionMonitorSettings, ObstacleBox, ObstacleError};
 use super::pose_filter::{PoseFilter, VelocityResponse};
 use super::supervisor::{StopReason, Supervisor, SupervisorSettings, SupervisorState, TickFacts};
-use super::tracker::Tracker;
+pub use super::tracker::CommandStatus;
+use super::tracker::{project_command, TrackCommand, Tracker};
 use super::tracking::{TrackingError, TrackingMpc, TrackingSettings};
 use crate::planning::velocity::{Trajectory, TrajectorySample, VelocitySettings};
 use agv_runtime::limits::KinematicLimits;
@@ -87,21 +88,6 @@ impl PoseMeasurement {
     pub fn pose(&self) -> [f64; 3] {
         [self.x_m, self.y_m, self.theta_rad]
     }
-}
-
-/// What the high-level step did.
-#[repr(u8)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum CommandStatus {
-    /// The MPC's solve was usable and applied.
-    #[default]
-    Solved = 0,
-    /// The solve was not usable: the last good plan's stage covering the time (or a stop).
-    Fallback = 1,
-    /// The pose was invalid, stale or not finite: the last good plan's stage (or a stop).
-    PoseRejected = 2,
-    /// No reference has been set: a stop.
-    NoReference = 3,
 }
 
 /// The high-level command, the output of [`HierarchyController::step_high`]; the RESO tracks
@@ -622,24 +608,14 @@ impl HierarchyController {
         }
         let age = m.time_s - m.stamp_s;
         let usable = m.valid && age <= self.settings.max_pose_age_s && age >= -1e-9;
-        let finite = m.pose().iter().all(|x| x.is_finite());
         let t_ref = m.time_s - self.time_offset_s;
-        let (c, status) = if usable {
-            let c = self.mpc.tick(t_ref, &m.pose());
-            // A non-finite pose is also a fallback of the MPC's; name it as such.
-            let status = match (c.fallback, finite) {
-                (false, _) => CommandStatus::Solved,
-                (true, true) => CommandStatus::Fallback,
-                (true, false) => CommandStatus::PoseRejected,
-            };
-            (c, status)
+        // The tracker's command, not yet projected: the one projection follows the supervisor.
+        let c = if usable {
+            self.mpc.step(t_ref, &m.pose())
         } else {
-            (
-                self.mpc.tick_without_pose(t_ref),
-                CommandStatus::PoseRejected,
-            )
+            self.mpc.tick_without_pose(t_ref)
         };
-        let pose_ok = usable && finite;
+        let pose_ok = c.status.pose_used();
         let tracking_error_m = if pose_ok {
             let r = self.mpc.trajectory().sample_at(t_ref);
             (r.x - m.x_m).hypot(r.y - m.y_m)
@@ -652,8 +628,7 @@ impl HierarchyController {
         let u = self.supervisor.step(&TickFacts {
             t: m.time_s,
             dt: HIGH_TICK_S,
-            pose_ok,
-            mpc_ok: status != CommandStatus::Fallback,
+            status: c.status,
             tracking_error_m,
             command: [c.v, c.w],
             collision_predicted,
@@ -676,26 +651,27 @@ impl HierarchyController {
         if self.supervisor.take_resume() {
             self.retime(m.time_s, m.pose());
         }
-        // The supervisor scales the tracker's (projected) command down, or ramps down from a
-        // measured speed after a motor fault: projected again, so it is finite and within the
-        // limits whatever came in; a rejected command would keep the previous one.
-        let u = super::tracker::project_command(&self.settings.tracking.limits, u[0], u[1]);
-        let _ = self.reso.set_command(u[0], u[1]);
+        // The supervisor passes the tracker's command, scales it down, or ramps down from a
+        // measured speed after a motor fault. The one projection onto the limits, the last
+        // step before the command leaves: finite and within the limits whatever came in.
+        let p = project_command(&self.settings.tracking.limits, u[0], u[1]);
+        self.mpc.applied(p);
+        let _ = self.reso.set_command(p[0], p[1]);
         VelocityCommand {
-            v_mps: u[0],
-            omega_radps: u[1],
-            status,
-            projected: c.projected,
+            v_mps: p[0],
+            omega_radps: p[1],
+            status: c.status,
+            projected: !(p[0] == u[0] && p[1] == u[1]),
         }
     }
 
     /// The collision monitor's check: along the MPC's prediction when its solve was applied,
     /// else along the command held; then braking at the stop's deceleration.
-    fn predicts_collision(&self, m: &PoseMeasurement, c: &super::tracker::TrackCommand) -> bool {
+    fn predicts_collision(&self, m: &PoseMeasurement, c: &TrackCommand) -> bool {
         let decel = self.settings.supervisor.ramp_decel_mps2();
         let z = self.mpc.predicted_states();
         let plan = self.mpc.plan();
-        if !c.fallback && z.iter().all(|x| x.is_finite()) && plan.len() >= 2 {
+        if c.status == CommandStatus::Solved && z.iter().all(|x| x.is_finite()) && plan.len() >= 2 {
             self.monitor.predicts(z, plan[plan.len() - 2], decel)
         } else {
             self.monitor.predicts_held(m.pose(), [c.v, c.w], decel)

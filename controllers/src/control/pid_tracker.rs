@@ -26,7 +26,7 @@
 
 use super::pid::{Pid, PidGains, PidSettings};
 use super::pose_filter::{PoseFilter, PoseObserver};
-use super::tracker::{project_command, TrackCommand, Tracker};
+use super::tracker::{project_command, CommandStatus, TrackCommand, Tracker};
 use crate::geometry::wrap_angle;
 use crate::planning::velocity::Trajectory;
 use agv_runtime::limits::KinematicLimits;
@@ -172,7 +172,7 @@ impl Tracker for PidTracker {
             return TrackCommand {
                 v,
                 w,
-                fallback: true,
+                status: CommandStatus::PoseRejected,
                 projected: false,
             };
         }
@@ -192,7 +192,7 @@ impl Tracker for PidTracker {
         TrackCommand {
             v: pv,
             w: pw,
-            fallback: false,
+            status: CommandStatus::Solved,
             projected: !(pv == v && pw == w),
         }
     }

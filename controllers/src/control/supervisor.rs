@@ -20,6 +20,7 @@
 //! The supervisor is a state machine over numbers the controller already has: it allocates
 //! nothing, and where no trigger fires it passes the tracker's command through unchanged.
 
+use super::tracker::CommandStatus;
 use agv_runtime::setting::{positive, BadSetting};
 
 /// The stop's command ramps at this fraction of the deceleration limits
@@ -220,11 +221,10 @@ pub struct TickFacts {
     pub t: f64,
     /// High-level period (s).
     pub dt: f64,
-    /// The pose was usable (valid, fresh, finite).
-    pub pose_ok: bool,
-    /// The MPC's solve was usable, or there was no pose to solve on (a pose rejected is the
-    /// pose timeout's matter, not a failure of the MPC).
-    pub mpc_ok: bool,
+    /// How the tracker's command came about: whether a pose was used
+    /// ([`CommandStatus::pose_used`]) and whether the MPC's solve failed on it
+    /// ([`CommandStatus::solve_failed`]).
+    pub status: CommandStatus,
     /// Distance of the measured position from the timed reference (m; 0 without a pose).
     pub tracking_error_m: f64,
     /// The tracker's command `(v, omega)` (finite, inside the limits).
@@ -394,7 +394,7 @@ impl Supervisor {
             Some(StopReason::PoseLost)
         } else if f.collision_predicted {
             Some(StopReason::Obstacle)
-        } else if f.pose_ok && !(f.tracking_error_m <= s.max_tracking_error_m) {
+        } else if f.status.pose_used() && !(f.tracking_error_m <= s.max_tracking_error_m) {
             Some(StopReason::TrackingError)
         } else if self.failures >= s.max_mpc_failures {
             Some(StopReason::MpcFailures)
@@ -414,13 +414,18 @@ impl Supervisor {
         if !self.settings.enabled {
             return f.command;
         }
-        if f.pose_ok {
+        let pose_ok = f.status.pose_used();
+        if pose_ok {
             self.last_pose_t = f.t;
         } else if self.last_pose_t == f64::NEG_INFINITY {
             // No pose yet: the timeout runs from the first tick.
             self.last_pose_t = f.t;
         }
-        self.failures = if f.mpc_ok { 0 } else { self.failures + 1 };
+        self.failures = if f.status.solve_failed() {
+            self.failures + 1
+        } else {
+            0
+        };
         let trigger = self.trigger(f);
         match self.state {
             SupervisorState::Tracking | SupervisorState::Degraded => {
@@ -435,7 +440,7 @@ impl Supervisor {
                     return self.ramp(f);
                 }
                 self.output = f.command;
-                if f.mpc_ok && f.pose_ok {
+                if f.status == CommandStatus::Solved {
                     if self.state == SupervisorState::Degraded {
                         self.go(f.t, SupervisorState::Tracking, StopReason::Cleared);
                     }
@@ -457,11 +462,11 @@ impl Supervisor {
                 // clock: the reference is re-timed at the return, so only the other causes
                 // (and the error after re-timing, next tick) keep it stopped.
                 let holds = match trigger {
-                    Some(StopReason::TrackingError) => !f.pose_ok,
+                    Some(StopReason::TrackingError) => !pose_ok,
                     Some(_) => true,
                     None => false,
                 };
-                self.clear = if holds || !f.pose_ok || self.latched || !self.at_rest {
+                self.clear = if holds || !pose_ok || self.latched || !self.at_rest {
                     0
                 } else {
                     self.clear + 1
@@ -533,11 +538,15 @@ mod tests {
     use super::*;
 
     fn facts(t: f64, pose_ok: bool, mpc_ok: bool, err: f64, v: f64) -> TickFacts {
+        let status = match (pose_ok, mpc_ok) {
+            (true, true) => CommandStatus::Solved,
+            (true, false) => CommandStatus::Fallback,
+            (false, _) => CommandStatus::PoseRejected,
+        };
         TickFacts {
             t,
             dt: 0.05,
-            pose_ok,
-            mpc_ok,
+            status,
             tracking_error_m: err,
             command: [v, 0.2],
             collision_predicted: false,

@@ -4,6 +4,37 @@
 use crate::planning::velocity::Trajectory;
 use agv_runtime::limits::KinematicLimits;
 
+/// How a command came about: the controller's one status, from the tracker to the C ABI.
+/// A solve's own outcome is [`agv_runtime::solver::SolveStatus`]; this says what the
+/// controller made of it.
+#[repr(u8)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CommandStatus {
+    /// The solve's inputs were applied: an optimum, or an iterate stopped by its budget that
+    /// lies in the input set (`SolveStatus::in_input_set`).
+    #[default]
+    Solved = 0,
+    /// The solve was not usable: the last good plan's stage covering the time (or a stop).
+    Fallback = 1,
+    /// The pose was invalid, stale or not finite: the last good plan's stage (or a stop).
+    PoseRejected = 2,
+    /// No reference has been set: a stop.
+    NoReference = 3,
+}
+
+impl CommandStatus {
+    /// True unless the command was made without a pose (rejected, or no reference).
+    pub const fn pose_used(self) -> bool {
+        matches!(self, CommandStatus::Solved | CommandStatus::Fallback)
+    }
+
+    /// True when the MPC solved on a pose and its solve was not usable (a pose rejected is
+    /// the pose timeout's matter, not a failure of the MPC).
+    pub const fn solve_failed(self) -> bool {
+        matches!(self, CommandStatus::Fallback)
+    }
+}
+
 /// One command of a tracking controller.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackCommand {
@@ -11,9 +42,9 @@ pub struct TrackCommand {
     pub v: f64,
     /// Angular velocity (rad/s).
     pub w: f64,
-    /// The solve was not usable; the previous plan (or a stop) was applied.
-    pub fallback: bool,
-    /// The last-guard projection changed the command.
+    /// How it came about.
+    pub status: CommandStatus,
+    /// The last-guard projection ([`project_command`]) changed the command.
     pub projected: bool,
 }
 

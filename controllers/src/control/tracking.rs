@@ -33,19 +33,17 @@
 //! # Warm start and fallback
 //! The last good plan, shifted to the current time: [`WarmStart::Shifted`] when exactly one
 //! stage elapsed since a good solve, otherwise [`WarmStart::Given`] with the plan shifted by the
-//! number of stages elapsed (the last stage repeated). A solve whose status is not
-//! [`SolveStatus::Solved`] (a non-finite value, a numerical error, an infeasible QP; with the
-//! SQP also the iteration cap) is not applied: the stage of the last good plan that covers `t`
-//! (plus the lead) is applied instead and the command is flagged ([`TrackCommand::fallback`], counted in
-//! [`TrackingStats::fallbacks`]). Past the end of that plan's horizon, or without any good plan,
-//! the fallback is a stop. Budgets are iteration caps only (no time caps), so the same inputs
-//! give the same commands. With [`NmpcMode::Sqp`] a solve is usable only when the SQP
-//! converged (`step_tol`): a capped SQP that stops at `max_sqp_iter` counts as a fallback, so
-//! choose `step_tol` accordingly (the NMPC's status does not tell an SQP cap from a QP cap).
-//! With the real-time iteration, a QP stopped at its iteration cap
-//! ([`TrackingMpc::set_iteration_cap`]) is applied as its iterate projected onto the input set,
-//! feasible and suboptimal, or as the warm start where that costs less
-//! ([`TrackingSettings::apply_capped`], counted in [`TrackingStats::capped`]).
+//! number of stages elapsed (the last stage repeated). The decision reads the solve's status
+//! alone: its inputs are applied when they lie in the input set
+//! ([`SolveStatus::in_input_set`](agv_runtime::solver::SolveStatus::in_input_set): an optimum, or an iterate stopped by a cap, which the NMPC
+//! keeps in the input set) and, for a capped one, when [`TrackingSettings::apply_capped`] says
+//! so (counted in [`TrackingStats::capped`]; the real-time iteration keeps the warm start
+//! where the capped iterate costs more). Otherwise (a non-finite value, a numerical error, an
+//! infeasible QP, a cap without `apply_capped`) the stage of the last good plan that covers
+//! `t` (plus the lead) is applied instead and the command says
+//! [`CommandStatus::Fallback`] (counted in [`TrackingStats::fallbacks`]). Past the end of that
+//! plan's horizon, or without any good plan, the fallback is a stop. Budgets are iteration
+//! caps only (no time caps), so the same inputs give the same commands.
 //!
 //! `du_0` of `equ:MPC_new` is taken against the input the last good plan scheduled for the
 //! stage before stage 0 (with no lead, the command applied last).
@@ -59,18 +57,21 @@
 //!   vehicle's velocity response, so that i.i.d. localisation noise is not fed straight into
 //!   `z_0`.
 //!
-//! Every command is finally projected onto the limit set ([`project_command`]), so it is
-//! finite and satisfies [`KinematicLimits`] whatever the solver returned.
+//! The plan lies in the input set (the solver projects its answer onto it), so the command
+//! [`TrackingMpc::step`] gives is inside the limits to rounding. It is projected onto the
+//! limit set once, by whoever hands it on last: [`Tracker::tick`] here ([`project_command`]),
+//! or the hierarchy after its supervisor. Either way it is finite and satisfies
+//! [`KinematicLimits`] whatever the solver returned.
 
 use super::pose_filter::{PoseFilter, PoseObserver};
-use super::tracker::{project_command, TrackCommand, Tracker};
+use super::tracker::{project_command, CommandStatus, TrackCommand, Tracker};
 use crate::planning::velocity::{Trajectory, TrajectorySample};
 use crate::solvers::{paper_input_set, realtime_dual_settings, UnicycleDual20};
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcMode, NmpcSettings};
+use agv_runtime::nmpc::{Nmpc, NmpcMode, NmpcSettings};
 use agv_runtime::setting::{non_negative, positive, BadSetting};
 use agv_runtime::solver::WarmStart;
-use agv_runtime::solver::{LtvQp, SetupError, SolveStatus};
+use agv_runtime::solver::{LtvQp, SetupError, SolveInfo};
 
 /// Horizon of the tracking MPC (the paper's `H`).
 pub const HORIZON: usize = 20;
@@ -107,8 +108,9 @@ pub struct TrackingSettings {
     /// Optional pose filter on the measured pose (`None`: the MPC starts from the measurement,
     /// as in the paper). Default `None`.
     pub pose_filter: Option<PoseFilter>,
-    /// With the real-time iteration, a QP stopped at its iteration cap gives its iterate
-    /// projected onto the input set (feasible, suboptimal), as real-time MPC applies a
+    /// A solve stopped by a cap whose inputs lie in the input set
+    /// ([`SolveStatus::in_input_set`](agv_runtime::solver::SolveStatus::in_input_set): the real-time iteration's capped QP, an SQP at
+    /// `max_sqp_iter`) is applied (feasible, suboptimal), as real-time MPC applies a
     /// budget-limited iterate; `false`: such a tick is a fallback. Default `true`.
     pub apply_capped: bool,
 }
@@ -174,8 +176,8 @@ pub struct TrackingStats {
     pub qp_iterations: usize,
     /// Most QP iterations in one tick.
     pub max_qp_iterations: usize,
-    /// Ticks whose real-time iteration stopped at the QP's iteration cap and whose iterate,
-    /// projected onto the input set, was applied ([`TrackingSettings::apply_capped`]).
+    /// Ticks whose solve stopped at a cap and whose iterate, in the input set, was applied
+    /// ([`TrackingSettings::apply_capped`]).
     pub capped: usize,
 }
 
@@ -201,7 +203,8 @@ pub struct TrackingMpc {
     last_good: bool,
     warm: [f64; 2 * HORIZON],
     u_prev: [f64; 2],
-    last_info: Option<NmpcInfo>,
+    last_status: CommandStatus,
+    last_info: Option<SolveInfo>,
     stats: TrackingStats,
     observer: PoseObserver,
     /// The next solve is discarded as failed ([`TrackingMpc::discard_next_solve`]).
@@ -243,6 +246,7 @@ impl TrackingMpc {
             last_good: false,
             warm: [0.0; 2 * HORIZON],
             u_prev: [0.0; 2],
+            last_status: CommandStatus::Solved,
             last_info: None,
             stats: TrackingStats::default(),
             observer: PoseObserver::new(settings.pose_filter),
@@ -262,7 +266,7 @@ impl TrackingMpc {
 
     /// What the last solve reported (`None` before the first tick or after a tick with bad
     /// input).
-    pub fn last_info(&self) -> Option<NmpcInfo> {
+    pub fn last_info(&self) -> Option<SolveInfo> {
         self.last_info
     }
 
@@ -314,7 +318,7 @@ impl TrackingMpc {
     }
 
     /// The next tick's solve is discarded as failed, as if the solver had returned an error
-    /// (fault injection; [`TrackCommand::fallback`] follows). Its plan is not kept; the NMPC's
+    /// (fault injection; [`CommandStatus::Fallback`] follows). Its plan is not kept; the NMPC's
     /// own warm start is (a solver that failed would leave it too).
     pub fn discard_next_solve(&mut self) {
         self.discard_next = true;
@@ -330,8 +334,9 @@ impl TrackingMpc {
     }
 
     /// One tick at time `t` without a usable pose (none arrived, or localisation marks it
-    /// invalid or stale): the fallback of the [module documentation](self), flagged
-    /// [`TrackCommand::fallback`]. A tick with a non-finite pose or time is this one.
+    /// invalid or stale): the fallback of the [module documentation](self), with
+    /// [`CommandStatus::PoseRejected`]. A tick with a non-finite pose or time is this one. The
+    /// command is not projected (as [`TrackingMpc::step`]).
     ///
     /// # Allocation
     /// None.
@@ -341,7 +346,7 @@ impl TrackingMpc {
         self.last_good = false;
         self.discard_next = false;
         let u = self.fallback_command(t, self.plan_k);
-        self.finish(u, true)
+        self.finish(u, CommandStatus::PoseRejected)
     }
 
     fn mean_command(a: &TrajectorySample, b: &TrajectorySample) -> [f64; 2] {
@@ -465,28 +470,40 @@ impl TrackingMpc {
         self.plan_input(t - self.plan_t)
     }
 
-    fn finish(&mut self, u: [f64; 2], fallback: bool) -> TrackCommand {
-        let p = project_command(&self.settings.limits, u[0], u[1]);
-        self.observer.commanded(p);
-        let projected = !(u[0] == p[0] && u[1] == p[1]);
-        self.stats.projections += usize::from(projected);
-        self.stats.fallbacks += usize::from(fallback);
-        self.u_prev = p;
+    fn finish(&mut self, u: [f64; 2], status: CommandStatus) -> TrackCommand {
+        self.observer.commanded(u);
+        self.stats.fallbacks += usize::from(status != CommandStatus::Solved);
+        self.u_prev = u;
+        self.last_status = status;
         TrackCommand {
-            v: p[0],
-            w: p[1],
-            fallback,
-            projected,
+            v: u[0],
+            w: u[1],
+            status,
+            projected: false,
         }
     }
-}
 
-impl Tracker for TrackingMpc {
-    /// One control tick; see the [module documentation](self).
+    /// Records the command applied after this tick's [`TrackingMpc::step`] (the one
+    /// projection of it onto the limits, and whatever a supervisor made of it): the pose
+    /// filter dead-reckons on it, and after a fallback the next `du_0` is taken against it.
     ///
     /// # Allocation
     /// None.
-    fn tick(&mut self, t: f64, pose: &[f64; 3]) -> TrackCommand {
+    pub fn applied(&mut self, u: [f64; 2]) {
+        self.observer.commanded(u);
+        if self.last_status != CommandStatus::Solved {
+            self.u_prev = u;
+        }
+    }
+
+    /// One control tick, its command not yet projected onto the limit set (the plan lies in
+    /// the input set, so it is inside to rounding): for a caller that hands the command on
+    /// through its own last guard, as the hierarchy does after its supervisor.
+    /// [`Tracker::tick`] is this step and the projection.
+    ///
+    /// # Allocation
+    /// None.
+    pub fn step(&mut self, t: f64, pose: &[f64; 3]) -> TrackCommand {
         if !(t.is_finite() && pose.iter().all(|x| x.is_finite())) {
             return self.tick_without_pose(t);
         }
@@ -516,15 +533,15 @@ impl Tracker for TrackingMpc {
             start,
         );
         self.last_info = Some(info);
-        self.stats.sqp_iterations += info.sqp_iterations;
+        self.stats.sqp_iterations += info.iterations;
         self.stats.qp_iterations += info.qp_iterations;
         self.stats.max_qp_iterations = self.stats.max_qp_iterations.max(info.qp_iterations);
         let u = self.nmpc.inputs();
-        let capped = self.settings.apply_capped
-            && self.settings.nmpc.mode == NmpcMode::RealTimeIteration
-            && info.status == SolveStatus::MaxIterations;
+        let status = info.status;
+        let capped = status.is_capped();
         let usable = !core::mem::take(&mut self.discard_next)
-            && (info.status.is_usable() || capped)
+            && status.in_input_set()
+            && (!capped || self.settings.apply_capped)
             && info.objective.is_finite()
             && u.iter().all(|x| x.is_finite());
         if usable {
@@ -539,14 +556,35 @@ impl Tracker for TrackingMpc {
             self.has_plan = true;
             self.last_good = true;
             let c = self.plan_input(0.0);
-            let out = self.finish(c, false);
+            let out = self.finish(c, CommandStatus::Solved);
             // du_0 is taken against the input planned for the stage before stage 0.
             self.u_prev = [self.plan[0], self.plan[1]];
             out
         } else {
             self.last_good = false;
             let u = self.fallback_command(t, k);
-            self.finish(u, true)
+            self.finish(u, CommandStatus::Fallback)
+        }
+    }
+}
+
+impl Tracker for TrackingMpc {
+    /// One control tick ([`TrackingMpc::step`]), its command projected onto the limit set;
+    /// see the [module documentation](self).
+    ///
+    /// # Allocation
+    /// None.
+    fn tick(&mut self, t: f64, pose: &[f64; 3]) -> TrackCommand {
+        let c = self.step(t, pose);
+        let p = project_command(&self.settings.limits, c.v, c.w);
+        self.applied(p);
+        let projected = !(p[0] == c.v && p[1] == c.w);
+        self.stats.projections += usize::from(projected);
+        TrackCommand {
+            v: p[0],
+            w: p[1],
+            projected,
+            ..c
         }
     }
 
@@ -620,15 +658,15 @@ mod tests {
         let tr = line_trajectory();
         let mut c = TrackingMpc::new(&tr, TrackingSettings::default()).unwrap();
         let u = c.tick(0.0, &[f64::NAN, 0.0, 0.0]);
-        assert!(u.fallback && u.v == 0.0 && u.w == 0.0);
+        assert!(u.status == CommandStatus::PoseRejected && u.v == 0.0 && u.w == 0.0);
         let _ = c.tick(0.05, &[0.0, 0.0, 0.0]);
         let u = c.tick(0.10, &[0.0, f64::INFINITY, 0.0]);
-        assert!(u.fallback && u.v.is_finite() && u.w.is_finite());
+        assert!(u.status == CommandStatus::PoseRejected && u.v.is_finite() && u.w.is_finite());
         assert_eq!(c.stats().fallbacks, 2);
         // The plan from t = 0.05 covers stage 1 at t = 0.10; past its horizon (1 s) a stop.
         assert_eq!([u.v, u.w], [c.plan()[2], c.plan()[3]]);
         let u = c.tick(1.2, &[f64::NAN; 3]);
-        assert!(u.fallback && u.v == 0.0 && u.w == 0.0);
+        assert!(u.status == CommandStatus::PoseRejected && u.v == 0.0 && u.w == 0.0);
         assert!(matches!(
             TrackingMpc::new(
                 &tr,

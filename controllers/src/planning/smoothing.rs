@@ -15,10 +15,9 @@ use super::map::{Cell, InflatedGrid};
 use crate::solvers::{
     paper_input_set, realtime_dual_settings, UnicycleCorridorDual20, UnicycleDual20,
 };
-use agv_runtime::nmpc::{Nmpc, NmpcInfo, NmpcSettings};
+use agv_runtime::nmpc::{Nmpc, NmpcSettings};
 use agv_runtime::setting::{at_least_one, positive, require, BadSetting};
-use agv_runtime::solver::WarmStart;
-use agv_runtime::solver::{LtvQp, SetupError, SolveStatus};
+use agv_runtime::solver::{LtvQp, SetupError, SolveInfo, SolveStatus, WarmStart};
 
 /// Settings of Algorithm 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -241,7 +240,7 @@ pub fn corridor_box(grid: &InflatedGrid, x: f64, y: f64, max_half_m: f64) -> Opt
     ])
 }
 
-fn debug_window(k: usize, f: f64, what: &str, info: &NmpcInfo) {
+fn debug_window(k: usize, f: f64, what: &str, info: &SolveInfo) {
     if std::env::var_os("AGV_DEBUG_SMOOTH").is_some() {
         eprintln!("window at {k} (time scale {f}) {what}: {info:?}");
     }
@@ -279,7 +278,7 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
     nmpc: &mut Nmpc<S>,
     run: WindowRun<'_>,
     mut set_corridor: impl FnMut(&mut Nmpc<S>, usize, usize, bool) -> Result<(), SetupError>,
-    mut after_window: impl FnMut(&Nmpc<S>, &NmpcInfo),
+    mut after_window: impl FnMut(&Nmpc<S>, &SolveInfo),
 ) -> Result<Option<SmoothedPath>, SmoothingError> {
     let WindowRun {
         refs: refs_all,
@@ -364,7 +363,7 @@ fn run_windows<S: LtvQp<3, 2, Real = f64>>(
             return Ok(None);
         }
         objectives.push(info.objective);
-        sqp.push(info.sqp_iterations);
+        sqp.push(info.iterations);
         qpit.push(info.qp_iterations);
         let last = k + hk == n - 1;
         let keep = if last { hk } else { hu.min(hk) };
@@ -464,7 +463,7 @@ pub fn smooth_on_map_observed(
     path: &[[f64; 2]],
     grid: &InflatedGrid,
     settings: &SmoothingSettings,
-    observe: &mut dyn FnMut(&UnicycleCorridorDual20, &NmpcInfo),
+    observe: &mut dyn FnMut(&UnicycleCorridorDual20, &SolveInfo),
 ) -> Result<SmoothedPath, SmoothingError> {
     settings.validate()?;
     // With v_c at the speed limit the simulated vehicle lags the time-indexed waypoints at
@@ -512,7 +511,7 @@ fn smooth_on_map_at(
     path: &[[f64; 2]],
     grid: &InflatedGrid,
     settings: &SmoothingSettings,
-    observe: &mut dyn FnMut(&UnicycleCorridorDual20, &NmpcInfo),
+    observe: &mut dyn FnMut(&UnicycleCorridorDual20, &SolveInfo),
     stop_unconverged: bool,
 ) -> Result<Option<SmoothedPath>, SmoothingError> {
     let (refs, dt) = path_reference(path, settings.v_c)?;

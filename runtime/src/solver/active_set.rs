@@ -24,7 +24,7 @@ use super::dims::{Carver, Dims};
 use super::error::SetupError;
 use super::kernels::symv;
 use super::settings::ActiveSetSettings;
-use super::status::{SolveInfo, SolveStatus, WarmStart};
+use super::status::{Iterate, SolveInfo, SolveStatus, WarmStart};
 use crate::clock::Stopwatch;
 use crate::real::Real;
 
@@ -314,7 +314,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for ActiveS
             // Drop dependent rows (a vertex where more than NU constraints meet).
             while !v.stage_basis(i) {}
         }
-        let mut status = SolveStatus::MaxIterations;
+        let mut status = SolveStatus::MaxIterations(Iterate::InInputSet);
         let mut iters = 0;
         let mut at_min = false;
         let p = &*ctx.cv.p;
@@ -462,6 +462,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for ActiveS
         SolveInfo {
             status,
             iterations: iters,
+            qp_iterations: iters,
             primal_residual: T::ZERO,
             dual_residual: T::ZERO,
             objective: T::NAN,

@@ -11,7 +11,7 @@ use super::dims::{Carver, Dims};
 use super::error::{HessianDefect, SetupError};
 use super::kernels::{inf_norm, symv};
 use super::settings::AdmmSettings;
-use super::status::{SolveInfo, SolveStatus, WarmStart};
+use super::status::{Iterate, SolveInfo, SolveStatus, WarmStart};
 use crate::clock::Stopwatch;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{
@@ -346,7 +346,7 @@ impl<const NX: usize, const NU: usize> Algorithm<NX, NU, f64> for Admm {
         clamp_z(v.lo_box, v.hi_box, v.ug, v.z);
 
         let (alpha, sigma) = (self.settings.alpha, self.settings.sigma);
-        let mut status = SolveStatus::MaxIterations;
+        let mut status = SolveStatus::MaxIterations(Iterate::InInputSet);
         let (mut rp, mut rd) = (f64::INFINITY, f64::INFINITY);
         let mut iters = 0;
         let limit = self.settings.time_limit;
@@ -427,7 +427,7 @@ impl<const NX: usize, const NU: usize> Algorithm<NX, NU, f64> for Admm {
                 }
             }
             if k % 16 == 15 && watch.over(limit) {
-                status = SolveStatus::MaxTime;
+                status = SolveStatus::MaxTime(Iterate::InInputSet);
                 break;
             }
         }
@@ -450,6 +450,7 @@ impl<const NX: usize, const NU: usize> Algorithm<NX, NU, f64> for Admm {
         SolveInfo {
             status,
             iterations: iters,
+            qp_iterations: iters,
             primal_residual: rp,
             dual_residual: rd,
             objective: f64::NAN,

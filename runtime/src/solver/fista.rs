@@ -7,7 +7,7 @@ use super::error::{HessianDefect, SetupError};
 use super::kernels::symv;
 use super::project::{build_polygon, StageSet};
 use super::settings::FistaSettings;
-use super::status::{SolveInfo, SolveStatus, WarmStart};
+use super::status::{Iterate, SolveInfo, SolveStatus, WarmStart};
 use crate::clock::Stopwatch;
 use crate::real::Real;
 
@@ -266,7 +266,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Fista<T
         v.w.copy_from_slice(y);
         let inv_l = T::ONE / self.lip;
         let mut t = T::ONE;
-        let mut status = SolveStatus::MaxIterations;
+        let mut status = SolveStatus::MaxIterations(Iterate::InInputSet);
         let mut res = T::INFINITY;
         let mut iters = 0;
         let eps = T::from_f64(self.settings.eps_abs);
@@ -307,7 +307,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Fista<T
             }
             core::mem::swap(&mut y, &mut y_new);
             if k % 16 == 15 && watch.over(limit) {
-                status = SolveStatus::MaxTime;
+                status = SolveStatus::MaxTime(Iterate::InInputSet);
                 break;
             }
         }
@@ -327,6 +327,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Fista<T
         SolveInfo {
             status,
             iterations: iters,
+            qp_iterations: iters,
             primal_residual: res,
             dual_residual: res,
             objective: T::NAN,

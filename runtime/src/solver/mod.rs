@@ -59,7 +59,7 @@ pub use problem::InputSet;
 pub use problem::{limit_rows, InputLimits, StageScales, Weights};
 pub use project::StageSet;
 pub use settings::{ActiveSetSettings, AdmmSettings, FistaSettings, SolverSettings};
-pub use status::{SolveInfo, SolveStatus, WarmStart};
+pub use status::{Iterate, SolveInfo, SolveStatus, WarmStart};
 pub use traits::LtvQp;
 
 /// Storage lengths of each algorithm, as `const fn`s for solvers sized at compile time.

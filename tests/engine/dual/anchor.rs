@@ -1,12 +1,13 @@
 //! The anchor QP (../shared/anchors/reference/qp_data.json): DAQP's optimum to 1e-10.
 use super::fixtures::Qp;
-use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Row, Start, Status};
+use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Row, Status};
+use agv_runtime::solver::WarmStart;
 
 #[test]
 fn anchor_cold_matches_daqp_optimum() {
     let Some(qp) = Qp::anchor() else { return };
     let mut s = qp.solver();
-    let info = qp.solve(&mut s, Start::Cold);
+    let info = qp.solve(&mut s, WarmStart::Cold);
     assert_eq!(info.status, Status::Solved);
     let j = info.objective + qp.c0;
     let j_ref = qp.j_ref.unwrap();
@@ -37,10 +38,10 @@ fn anchor_cold_matches_daqp_optimum() {
 fn anchor_hot_and_warm_reproduce_the_cold_solution() {
     let Some(qp) = Qp::anchor() else { return };
     let mut s = qp.solver();
-    let cold = qp.solve(&mut s, Start::Cold);
+    let cold = qp.solve(&mut s, WarmStart::Cold);
     let u0 = s.solution().to_vec();
     let ws = s.working_set().to_vec();
-    let hot = qp.solve(&mut s, Start::Hot);
+    let hot = qp.solve(&mut s, WarmStart::Previous);
     assert_eq!(hot.status, Status::Solved);
     assert_eq!(
         hot.iterations, 1,
@@ -48,13 +49,13 @@ fn anchor_hot_and_warm_reproduce_the_cold_solution() {
     );
     assert_eq!(s.solution(), &u0[..]);
     let mut s2 = qp.solver();
-    let warm = qp.solve(&mut s2, Start::Warm(&ws));
+    let warm = qp.solve(&mut s2, WarmStart::WorkingSet(&ws));
     assert_eq!(warm.status, Status::Solved);
     assert_eq!(warm.iterations, 1);
     assert!((warm.objective - cold.objective).abs() < 1e-14);
     // A new Hessian (the same one) keeps the working set: the hot start re-adds it.
     s.set_hessian(&qp.p).unwrap();
-    let again = qp.solve(&mut s, Start::Hot);
+    let again = qp.solve(&mut s, WarmStart::Previous);
     assert_eq!(again.iterations, 1);
     assert_eq!(s.refactorizations(), 2);
     assert!(s
@@ -84,7 +85,7 @@ fn anchor_in_f32() {
         &f(&qp.ub),
         &f(&qp.h),
         &[],
-        Start::Cold,
+        WarmStart::Cold,
     );
     assert_eq!(info.status, Status::Solved);
     let u_ref = qp.u_ref.as_ref().unwrap();

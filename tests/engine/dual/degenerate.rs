@@ -2,11 +2,12 @@
 //! a vertex, fixed variables), infeasible sets with their conflicting rows, bad data and the
 //! iteration and time caps.
 use super::fixtures::{gen, Qp};
-use agv_runtime::solver::dual::{DualError, DualLayout, DualQp, DualSettings, Row, Start, Status};
+use agv_runtime::solver::dual::{DualError, DualLayout, DualQp, DualSettings, Row, Status};
+use agv_runtime::solver::{Iterate, WarmStart};
 
 fn solved(qp: &Qp) -> (super::fixtures::Solver, f64) {
     let mut s = qp.solver();
-    let info = qp.solve(&mut s, Start::Cold);
+    let info = qp.solve(&mut s, WarmStart::Cold);
     assert_eq!(info.status, Status::Solved, "{info:?}");
     let kkt = qp.kkt(&mut s);
     assert!(kkt.max_scaled() <= 1e-10, "{kkt:?}");
@@ -108,7 +109,7 @@ fn fixed_variables() {
     let (ok, _, obj) = qp.clarabel();
     assert!(ok);
     let mut s2 = qp.solver();
-    let info = qp.solve(&mut s2, Start::Cold);
+    let info = qp.solve(&mut s2, WarmStart::Cold);
     assert!((info.objective - obj).abs() <= 1e-7 * obj.abs().max(1.0));
     for j in 0..n {
         qp.lb[j] = 0.1;
@@ -179,7 +180,7 @@ fn conflicting_dense_rows_are_infeasible_with_those_rows() {
     qp.a = a;
     qp.b = vec![0.3, -0.5]; // a'U <= 0.3 and a'U >= 0.5
     let mut s = qp.solver();
-    let info = qp.solve(&mut s, Start::Cold);
+    let info = qp.solve(&mut s, WarmStart::Cold);
     assert_eq!(info.status, Status::Infeasible);
     assert_eq!(rows_of(&s, &qp), vec![Row::Dense(0), Row::Dense(1)]);
 }
@@ -197,7 +198,7 @@ fn dense_row_conflicting_with_bounds_is_infeasible() {
     qp.lb[2] = 0.0;
     qp.b = vec![-0.1]; // U0 + U2 <= -0.1 with U0, U2 >= 0
     let mut s = qp.solver();
-    let info = qp.solve(&mut s, Start::Cold);
+    let info = qp.solve(&mut s, WarmStart::Cold);
     assert_eq!(info.status, Status::Infeasible);
     let mut want = vec![Row::Dense(0), Row::Lower(0), Row::Lower(2)];
     want.sort_by_key(|r| format!("{r:?}"));
@@ -207,7 +208,10 @@ fn dense_row_conflicting_with_bounds_is_infeasible() {
     qp2.lb[5] = 0.5;
     qp2.ub[5] = 0.4;
     let mut s2 = qp2.solver();
-    assert_eq!(qp2.solve(&mut s2, Start::Cold).status, Status::Infeasible);
+    assert_eq!(
+        qp2.solve(&mut s2, WarmStart::Cold).status,
+        Status::Infeasible
+    );
     assert_eq!(rows_of(&s2, &qp2), vec![Row::Lower(5), Row::Upper(5)]);
 }
 
@@ -223,7 +227,7 @@ fn random_infeasible_sets_are_never_solved() {
         qp.b.push(-qp.b[k] - 0.05);
         qp.dense_rows += 1;
         let mut s = qp.solver();
-        let info = qp.solve(&mut s, Start::Cold);
+        let info = qp.solve(&mut s, WarmStart::Cold);
         assert_eq!(info.status, Status::Infeasible, "seed {seed}");
         // The certificate: some nonnegative combination of the reported rows has a zero
         // left-hand side; at least the two conflicting rows are named.
@@ -248,7 +252,10 @@ fn bad_data_is_reported() {
     )
     .unwrap();
     // No Hessian yet.
-    assert_eq!(qp.solve(&mut s, Start::Cold).status, Status::NumericalError);
+    assert_eq!(
+        qp.solve(&mut s, WarmStart::Cold).status,
+        Status::NumericalError
+    );
     assert!(matches!(
         s.set_hessian(&qp.p[1..]),
         Err(DualError::DimensionMismatch { what: "p", .. })
@@ -269,33 +276,36 @@ fn bad_data_is_reported() {
         s.set_hessian(&p),
         Err(DualError::NotPositiveDefinite { column: 7, .. })
     ));
-    assert_eq!(qp.solve(&mut s, Start::Cold).status, Status::NumericalError);
+    assert_eq!(
+        qp.solve(&mut s, WarmStart::Cold).status,
+        Status::NumericalError
+    );
     s.set_hessian(&qp.p).unwrap();
     s.set_input_rows(&qp.g).unwrap();
     let mut q = qp.q.clone();
     q[0] = f64::NAN;
     assert_eq!(
-        s.solve(&q, &qp.lb, &qp.ub, &qp.h, &qp.b, Start::Cold)
+        s.solve(&q, &qp.lb, &qp.ub, &qp.h, &qp.b, WarmStart::Cold)
             .status,
         Status::NumericalError
     );
     let mut lb = qp.lb.clone();
     lb[1] = f64::INFINITY;
     assert_eq!(
-        s.solve(&qp.q, &lb, &qp.ub, &qp.h, &qp.b, Start::Cold)
+        s.solve(&qp.q, &lb, &qp.ub, &qp.h, &qp.b, WarmStart::Cold)
             .status,
         Status::NumericalError
     );
     let mut h = qp.h.clone();
     h[2] = f64::NAN;
     assert_eq!(
-        s.solve(&qp.q, &qp.lb, &qp.ub, &h, &qp.b, Start::Cold)
+        s.solve(&qp.q, &qp.lb, &qp.ub, &h, &qp.b, WarmStart::Cold)
             .status,
         Status::NumericalError
     );
     assert!(s.solution().iter().all(|x| x.is_finite()));
     // And it recovers.
-    assert_eq!(qp.solve(&mut s, Start::Cold).status, Status::Solved);
+    assert_eq!(qp.solve(&mut s, WarmStart::Cold).status, Status::Solved);
     assert!(matches!(
         DualQp::<f64, _, _>::new(
             DualLayout {
@@ -328,20 +338,23 @@ fn iteration_and_time_caps() {
         max_iter: 1,
         ..DualSettings::default()
     });
-    assert_eq!(qp.solve(&mut s, Start::Cold).status, Status::MaxIterations);
+    assert_eq!(
+        qp.solve(&mut s, WarmStart::Cold).status,
+        Status::MaxIterations(Iterate::Raw)
+    );
     let mut s = qp.solver_with(DualSettings {
         time_poll: 1,
         ..DualSettings::default()
     });
     let mut polls = 0;
-    let info = s.solve_timed(qp.data(), Start::Cold, &mut || {
+    let info = s.solve_timed(qp.data(), WarmStart::Cold, &mut || {
         polls += 1;
         true
     });
-    assert_eq!(info.status, Status::MaxTime);
+    assert_eq!(info.status, Status::MaxTime(Iterate::Raw));
     assert_eq!(polls, 1);
     assert!(!info.status.is_usable());
     // A hook that never fires changes nothing.
-    let info = s.solve_timed(qp.data(), Start::Cold, &mut || false);
+    let info = s.solve_timed(qp.data(), WarmStart::Cold, &mut || false);
     assert_eq!(info.status, Status::Solved);
 }

@@ -2,7 +2,8 @@
 //! Clarabel reference and independent checks.
 #![allow(dead_code)]
 
-use agv_runtime::solver::dual::{Data, DualLayout, DualQp, DualSettings, Info, Kkt, Start};
+use agv_runtime::solver::dual::{Data, DualLayout, DualQp, DualSettings, Info, Kkt};
+use agv_runtime::solver::WarmStart;
 use serde_json::Value;
 
 pub type Solver = DualQp<f64, Vec<f64>, Vec<u16>>;
@@ -180,7 +181,7 @@ impl Qp {
         }
     }
 
-    pub fn solve(&self, s: &mut Solver, start: Start) -> Info<f64> {
+    pub fn solve(&self, s: &mut Solver, start: WarmStart<'_, f64>) -> Info<f64> {
         s.solve(&self.q, &self.lb, &self.ub, &self.h, &self.b, start)
     }
 

@@ -1,11 +1,12 @@
 //! Random QPs against Clarabel (tolerances 1e-9): the objective to 1e-7 relative and our own
 //! KKT certificate to 1e-10.
 use super::fixtures::{gen, Qp};
-use agv_runtime::solver::dual::{Start, Status};
+use agv_runtime::solver::dual::Status;
+use agv_runtime::solver::WarmStart;
 
 fn check(qp: &Qp, what: &str) -> usize {
     let mut s = qp.solver();
-    let info = qp.solve(&mut s, Start::Cold);
+    let info = qp.solve(&mut s, WarmStart::Cold);
     assert_eq!(info.status, Status::Solved, "{what}: {info:?}");
     let kkt = qp.kkt(&mut s);
     assert!(kkt.max_scaled() <= 1e-10, "{what}: KKT {kkt:?}");

@@ -1,7 +1,8 @@
 //! Hot and warm starts, the receding-horizon shift and SQP-style Hessian updates give the
 //! cold solve's answer.
 use super::fixtures::{gen, Qp, Solver};
-use agv_runtime::solver::dual::{Start, Status};
+use agv_runtime::solver::dual::Status;
+use agv_runtime::solver::WarmStart;
 use rand::Rng;
 
 fn same(a: &Solver, b: &Solver, qp: &Qp, what: &str) {
@@ -43,13 +44,13 @@ fn hot_starts_along_perturbed_sequences_equal_cold_solves() {
         let mut qp = gen::ltv(2000 + seed);
         let r = &mut gen::rng(seed);
         let mut hot = qp.solver();
-        assert_eq!(qp.solve(&mut hot, Start::Cold).status, Status::Solved);
+        assert_eq!(qp.solve(&mut hot, WarmStart::Cold).status, Status::Solved);
         let (mut it_hot, mut it_cold) = (0, 0);
         for step in 0..10 {
             perturb(&mut qp, r, 0.05);
-            let ih = qp.solve(&mut hot, Start::Hot);
+            let ih = qp.solve(&mut hot, WarmStart::Previous);
             let mut cold = qp.solver();
-            let ic = qp.solve(&mut cold, Start::Cold);
+            let ic = qp.solve(&mut cold, WarmStart::Cold);
             assert_eq!(ih.status, Status::Solved, "seed {seed} step {step}");
             assert_eq!(ic.status, Status::Solved);
             same(&hot, &cold, &qp, &format!("seed {seed} step {step}"));
@@ -69,7 +70,7 @@ fn warm_starts_from_any_set_equal_cold_solves() {
     for seed in 0..40 {
         let qp = gen::ltv(3000 + seed);
         let mut cold = qp.solver();
-        assert_eq!(qp.solve(&mut cold, Start::Cold).status, Status::Solved);
+        assert_eq!(qp.solve(&mut cold, WarmStart::Cold).status, Status::Solved);
         let r = &mut gen::rng(seed);
         // The optimal set, a random superset of it with junk codes, and a random set.
         let opt = cold.working_set().to_vec();
@@ -87,7 +88,7 @@ fn warm_starts_from_any_set_equal_cold_solves() {
         let random: Vec<u16> = (0..6).map(|_| r.random_range(0..total)).collect();
         for (what, set) in [("optimal", &opt), ("noisy", &noisy), ("random", &random)] {
             let mut warm = qp.solver();
-            let info = qp.solve(&mut warm, Start::Warm(set));
+            let info = qp.solve(&mut warm, WarmStart::WorkingSet(set));
             assert_eq!(info.status, Status::Solved, "seed {seed} {what}");
             if what == "optimal" {
                 assert_eq!(info.iterations, 1, "seed {seed}");
@@ -112,13 +113,13 @@ fn shifted_working_set_along_a_receding_horizon() {
                 .map(|i| -(0..n).map(|j| base.p[j * n + i] * target[j]).sum::<f64>())
                 .collect();
             let info = if tick == 0 {
-                qp.solve(&mut hot, Start::Cold)
+                qp.solve(&mut hot, WarmStart::Cold)
             } else {
-                qp.solve(&mut hot, Start::Hot)
+                qp.solve(&mut hot, WarmStart::Previous)
             };
             assert_eq!(info.status, Status::Solved, "seed {seed} tick {tick}");
             let mut cold = qp.solver();
-            assert_eq!(qp.solve(&mut cold, Start::Cold).status, Status::Solved);
+            assert_eq!(qp.solve(&mut cold, WarmStart::Cold).status, Status::Solved);
             same(&hot, &cold, &qp, &format!("seed {seed} tick {tick}"));
             hot.shift_working_set(tick % 2 == 0);
             target.rotate_left(nu);
@@ -136,17 +137,17 @@ fn hessian_updates_keep_the_working_set() {
         let mut qp = gen::ltv(5000 + seed);
         let n = qp.n();
         let mut hot = qp.solver();
-        assert_eq!(qp.solve(&mut hot, Start::Cold).status, Status::Solved);
+        assert_eq!(qp.solve(&mut hot, WarmStart::Cold).status, Status::Solved);
         for it in 0..5 {
             for j in 0..n {
                 qp.p[j * n + j] *= 1.0 + 0.02 * (it as f64 + 1.0);
             }
             hot.set_hessian(&qp.p).unwrap();
             hot.set_dense_rows(&qp.a).unwrap();
-            let info = qp.solve(&mut hot, Start::Hot);
+            let info = qp.solve(&mut hot, WarmStart::Previous);
             assert_eq!(info.status, Status::Solved);
             let mut cold = qp.solver();
-            assert_eq!(qp.solve(&mut cold, Start::Cold).status, Status::Solved);
+            assert_eq!(qp.solve(&mut cold, WarmStart::Cold).status, Status::Solved);
             same(&hot, &cold, &qp, &format!("seed {seed} sqp {it}"));
         }
         assert_eq!(hot.refactorizations(), 6);
@@ -160,16 +161,16 @@ fn tracking_qps_hot_after_perturbation() {
             continue;
         };
         let mut hot = qp.solver();
-        assert_eq!(qp.solve(&mut hot, Start::Cold).status, Status::Solved);
+        assert_eq!(qp.solve(&mut hot, WarmStart::Cold).status, Status::Solved);
         let r = &mut gen::rng(h as u64);
         for step in 0..5 {
             for x in qp.q.iter_mut() {
                 *x *= 1.0 + 0.05 * gen::normal(r);
             }
-            let info = qp.solve(&mut hot, Start::Hot);
+            let info = qp.solve(&mut hot, WarmStart::Previous);
             assert_eq!(info.status, Status::Solved);
             let mut cold = qp.solver();
-            assert_eq!(qp.solve(&mut cold, Start::Cold).status, Status::Solved);
+            assert_eq!(qp.solve(&mut cold, WarmStart::Cold).status, Status::Solved);
             same(
                 &hot,
                 &cold,

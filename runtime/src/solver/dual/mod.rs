@@ -36,7 +36,7 @@ pub use error::DualError;
 pub use layout::{DualLayout, MAX_CONSTRAINTS};
 pub use settings::DualSettings;
 pub use solver::{Data, DualQp};
-pub use status::{Info, Kkt, Row, Start, Status, LOWER};
+pub use status::{Info, Kkt, Row, Status, LOWER};
 
 use super::core::{Algorithm, Ctx, QpSolver};
 use super::dims::{Carver, Dims};
@@ -254,20 +254,17 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
         let q = &*ctx.q;
         let info = self.with(v.reals, v.idx, |qp| {
             let start = match warm {
-                WarmStart::Previous if has => Start::Hot,
-                WarmStart::Shifted if has => {
-                    qp.shift_working_set(true);
-                    Start::Hot
-                }
-                WarmStart::Given(_) => Start::Warm(codes),
-                _ => Start::Cold,
+                WarmStart::Previous | WarmStart::Shifted if has => warm,
+                WarmStart::Given(_) => WarmStart::WorkingSet(codes),
+                WarmStart::WorkingSet(_) => warm,
+                _ => WarmStart::Cold,
             };
             let info = qp.solve_timed(solver::Data { q, lb, ub, h, b }, start, &mut || {
                 watch.over(limit)
             });
             // Solved: the answer. Stopped by a cap: the last iterate (projected onto the
             // input set below, and reported as not usable). Infeasible or non-finite: nothing.
-            let capped = matches!(info.status, Status::MaxIterations | Status::MaxTime);
+            let capped = info.status.is_capped();
             if info.status == Status::Solved
                 || (capped && qp.solution().iter().all(|x| x.is_finite()))
             {
@@ -275,13 +272,14 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
             }
             info
         });
-        let status = info.status;
+        // A capped iterate is projected onto the input set below.
+        let status = info.status.projected();
         if status == SolveStatus::Solved {
             // A KKT point to rounding; the inputs a vehicle receives satisfy the limits
             // exactly (a change of the order of the primal tolerance).
             ctx.inputs.project_all(ctx.sol);
             *ctx.has_solution = true;
-        } else if matches!(status, SolveStatus::MaxIterations | SolveStatus::MaxTime) {
+        } else if status.is_capped() {
             ctx.inputs.project_all(ctx.sol);
         } else if !*ctx.has_solution {
             match u_ref {
@@ -293,6 +291,7 @@ impl<const NX: usize, const NU: usize, T: Real> Algorithm<NX, NU, T> for Dual<T>
         SolveInfo {
             status,
             iterations: info.iterations,
+            qp_iterations: info.iterations,
             primal_residual: info.primal_residual,
             dual_residual: info.dual_residual,
             objective: T::NAN,

@@ -28,6 +28,7 @@ use super::ldl;
 use super::settings::DualSettings;
 use super::status::{Info, Kkt, Start, Status, LOWER};
 use crate::real::Real;
+use crate::solver::status::{Iterate, WarmStart};
 
 // The solver by role: the iteration (search, step, refinement, the run and its end) in
 // `iterate`, the working set's factor updates in `working_set`, the receding-horizon shift in
@@ -57,7 +58,8 @@ const NO_CODE: u16 = u16::MAX;
 ///
 /// # Example
 /// ```
-/// use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Start, Status};
+/// use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Status};
+/// use agv_runtime::solver::WarmStart;
 /// // Two stages of one input: min 0.5 |U|^2 - U0 - U1, U <= 0.5, U0 + U1 <= 0.8.
 /// let layout = DualLayout::new(1, 2, 0, 1);
 /// let mut qp = DualQp::new(
@@ -70,7 +72,7 @@ const NO_CODE: u16 = u16::MAX;
 /// qp.set_hessian(&[1.0, 0.0, 0.0, 1.0]).unwrap();
 /// qp.set_dense_rows(&[1.0, 1.0]).unwrap();
 /// let inf = f64::INFINITY;
-/// let info = qp.solve(&[-1.0, -1.0], &[-inf, -inf], &[0.5, 0.5], &[], &[0.8], Start::Cold);
+/// let info = qp.solve(&[-1.0, -1.0], &[-inf, -inf], &[0.5, 0.5], &[], &[0.8], WarmStart::Cold);
 /// assert_eq!(info.status, Status::Solved);
 /// assert!((qp.solution()[0] - 0.4).abs() < 1e-12);
 /// ```
@@ -134,6 +136,7 @@ impl<T: Real> State<T> {
             info: Info {
                 status: Status::NumericalError,
                 iterations: 0,
+                qp_iterations: 0,
                 objective: T::NAN,
                 primal_residual: T::ZERO,
                 dual_residual: T::ZERO,
@@ -210,6 +213,32 @@ struct Work<'a, T> {
     span: &'a mut [u16],
     pending: &'a mut [u16],
     cstart: &'a mut [u16],
+}
+
+/// Writes into `codes` the bounds active at `u` (slack within `1e-9 (1 + |bound|)`, at least
+/// 64 ulp; the upper side first); returns how many. A point of the wrong length or with a
+/// non-finite entry gives none.
+fn bounds_active_at<T: Real>(u: &[T], lb: &[T], ub: &[T], codes: &mut [u16]) -> usize {
+    if u.len() != lb.len() || !u.iter().all(|x| x.is_finite()) {
+        return 0;
+    }
+    let tol = T::from_f64(1e-9).max(T::from_f64(64.0) * T::EPSILON);
+    let near = |slack: T, bound: T| slack <= tol * (T::ONE + bound.abs());
+    let mut k = 0;
+    for j in 0..u.len() {
+        let code = if ub[j].is_finite() && near(ub[j] - u[j], ub[j]) {
+            j as u16
+        } else if lb[j].is_finite() && near(u[j] - lb[j], lb[j]) {
+            j as u16 | LOWER
+        } else {
+            continue;
+        };
+        if k < codes.len() {
+            codes[k] = code;
+            k += 1;
+        }
+    }
+    k
 }
 
 #[inline(always)]
@@ -347,7 +376,7 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
     /// Sets the Hessian `P` (`n x n`, column-major, symmetric: only its lower triangle is
     /// read) and factors it, `P = L L'` (`n^3 / 6`
     /// multiply-adds). The set-up paid once per model update. The working set is kept (a
-    /// [`Start::Hot`] solve re-adds it under the new factor).
+    /// [`WarmStart::Previous`] solve re-adds it under the new factor).
     ///
     /// # Errors
     /// [`DualError::DimensionMismatch`] for a wrong length, [`DualError::NonFinite`] for a
@@ -518,7 +547,7 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
         ub: &[T],
         h: &[T],
         b: &[T],
-        start: Start,
+        start: WarmStart<'_, T>,
     ) -> Info<T> {
         self.solve_timed(Data { q, lb, ub, h, b }, start, &mut || false)
     }
@@ -535,7 +564,7 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
     pub fn solve_timed(
         &mut self,
         data: Data<'_, T>,
-        start: Start,
+        start: WarmStart<'_, T>,
         time_up: &mut dyn FnMut() -> bool,
     ) -> Info<T> {
         let Data { q, lb, ub, h, b } = data;
@@ -545,9 +574,19 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
         assert_eq!(ub.len(), lay.n, "ub has the wrong length");
         assert_eq!(h.len(), lay.total_input_rows(), "h has the wrong length");
         assert_eq!(b.len(), lay.dense_rows, "b has the wrong length");
+        if matches!(start, WarmStart::Shifted) {
+            self.shift_working_set(true);
+        }
         let simd = self.st.simd;
+        let w = Work::carve(self.reals.as_mut(), self.indices.as_mut(), &self.off);
+        let start = match start {
+            WarmStart::Cold => Start::Cold,
+            WarmStart::Previous | WarmStart::Shifted => Start::Hot,
+            WarmStart::WorkingSet(codes) => Start::Warm(codes),
+            WarmStart::Given(u) => Start::Pending(bounds_active_at(u, lb, ub, w.pending)),
+        };
         let mut ctx = Ctx {
-            w: Work::carve(self.reals.as_mut(), self.indices.as_mut(), &self.off),
+            w,
             st: &mut self.st,
             lay: &self.layout,
             set: &self.settings,

@@ -16,9 +16,10 @@ use crate::solver::status::SolveInfo;
 /// the iterate, or no Hessian set yet.
 pub use crate::solver::status::SolveStatus as Status;
 
-/// How a solve starts.
+/// How the iteration starts, from a [`WarmStart`](crate::solver::WarmStart) (translated in
+/// [`DualQp::solve_timed`](crate::solver::dual::DualQp::solve_timed)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Start<'a> {
+pub(crate) enum Start<'a> {
     /// Empty working set (DAQP after `update(sense = 0)`).
     Cold,
     /// The working set of the previous solve (or of
@@ -26,10 +27,10 @@ pub enum Start<'a> {
     /// factor too, unless the Hessian, the rows or the set changed since, in which case the
     /// set is re-added (rows found dependent are dropped).
     Hot,
-    /// This working set (constraint codes, see [`Row`]), added in order; unknown codes,
-    /// duplicates, rows with an infinite right-hand side and rows dependent on those before
-    /// them are skipped.
+    /// This working set, added in order (as [`WarmStart::WorkingSet`](crate::solver::WarmStart)).
     Warm(&'a [u16]),
+    /// The first `count` codes already written into the pending list.
+    Pending(usize),
 }
 
 /// Result of a stand-alone dual solve: the engine's one report shape ([`SolveInfo`]). The

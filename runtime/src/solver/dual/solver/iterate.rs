@@ -391,6 +391,12 @@ impl<'a, T: Real> Ctx<'a, T> {
                 self.w.lams[..count].fill(T::ZERO);
                 self.rebuild::<F>(count, data);
             }
+            Start::Pending(count) => {
+                self.reset::<F>();
+                let count = count.min(self.w.pending.len());
+                self.w.lams[..count].fill(T::ZERO);
+                self.rebuild::<F>(count, data);
+            }
             Start::Hot => {
                 let mut rebuild = !self.st.factor_ok;
                 if !rebuild {
@@ -427,10 +433,10 @@ impl<'a, T: Real> Ctx<'a, T> {
         let mut worst = T::ZERO;
         let status = loop {
             if iter >= set.max_iter {
-                break Status::MaxIterations;
+                break Status::MaxIterations(Iterate::Raw);
             }
             if set.time_poll > 0 && iter > 0 && iter % set.time_poll == 0 && time_up() {
-                break Status::MaxTime;
+                break Status::MaxTime(Iterate::Raw);
             }
             iter += 1;
             let k = self.st.nact;
@@ -558,6 +564,7 @@ impl<'a, T: Real> Ctx<'a, T> {
         let info = Info {
             status,
             iterations,
+            qp_iterations: iterations,
             objective,
             primal_residual,
             dual_residual,

@@ -7,7 +7,7 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
     /// receding horizon: stage 0's rows leave; the last stage's rows stay there too when
     /// `repeat_last` (else the last stage starts empty). Dense rows shift by
     /// `dense_rows / stages` when that divides evenly, else they leave. Multipliers move with
-    /// their rows. The next [`Start::Hot`] solve re-adds the shifted set.
+    /// their rows. The next [`WarmStart::Previous`](crate::solver::WarmStart) solve re-adds the shifted set.
     ///
     /// # Allocation
     /// None.

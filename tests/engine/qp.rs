@@ -370,3 +370,53 @@ fn dual_reports_conflicting_state_rows_as_infeasible() {
         );
     }
 }
+
+/// A solve stopped by its cap says where its iterate lies: through the condensed core every
+/// algorithm's capped iterate is in the input set (FISTA's by construction, the active sets'
+/// projected onto it), and the status says so; what a controller may apply is read from it.
+#[test]
+fn capped_solves_through_the_core_lie_in_the_input_set_and_say_so() {
+    let mut capped = [0usize; 3];
+    for seed in 0..24u64 {
+        let p = random_problem::<3>(seed, H, seed % 2 == 1, false, 2);
+        let (a, b, c, r, ur) = arrays(&p);
+        let up = Some(&p.u_prev);
+        let check = |status: SolveStatus, violation: f64, what: &str| {
+            assert!(
+                status.in_input_set(),
+                "{what} seed {seed}: {status:?} should lie in the input set"
+            );
+            assert!(
+                violation <= 1e-12,
+                "{what} seed {seed}: violation {violation:e}"
+            );
+            usize::from(status.is_capped())
+        };
+        let s = DualSettings {
+            max_iter: 1,
+            ..DualSettings::default()
+        };
+        let mut d = DualInputs8::new(p.weights, &p.inputs, s).unwrap();
+        d.update_model(&a, &b, &c).unwrap();
+        let info = d.solve(&p.x0, &r, &ur, up, WarmStart::Cold);
+        capped[0] += check(info.status, d.inner().max_violation(), "dual");
+        let s = ActiveSetSettings {
+            max_iter: 1,
+            ..ActiveSetSettings::default()
+        };
+        let mut q = ActiveSet8::new(p.weights, &p.inputs, s).unwrap();
+        q.update_model(&a, &b, &c).unwrap();
+        let info = q.solve(&p.x0, &r, &ur, up, WarmStart::Cold);
+        capped[1] += check(info.status, q.inner().max_violation(), "active set");
+        let s = FistaSettings {
+            max_iter: 2,
+            ..FistaSettings::default()
+        };
+        let mut f = Fista8::new(p.weights, &p.inputs, s).unwrap();
+        f.update_model(&a, &b, &c).unwrap();
+        let info = f.solve(&p.x0, &r, &ur, up, WarmStart::Cold);
+        capped[2] += check(info.status, f.inner().max_violation(), "FISTA");
+    }
+    // The caps bite (else the test shows nothing).
+    assert!(capped.iter().all(|&k| k >= 12), "capped solves: {capped:?}");
+}

@@ -11,7 +11,7 @@
 //! The arithmetic lives in [`CondState`] over a [`CondView`] of storage that either a
 //! [`Condenser`] owns or a solver carves from its own buffer.
 
-use super::dims::{Carver, DefaultBuffer, Dims};
+use super::dims::{Carver, DefaultBuffer, Dims, Part};
 use super::error::{check_finite, check_len, SetupError};
 use super::kernels::symv;
 use super::problem::Weights;
@@ -58,18 +58,23 @@ impl<'a, const NX: usize, const NU: usize, T: Real> CondView<'a, NX, NU, T> {
     pub(crate) fn carve(d: &Dims, c: &mut Carver<'a, T>) -> Self {
         let p = d.core_parts();
         let h = d.horizon;
+        // The matrix parts are carved by count; their lengths are the table's.
+        debug_assert_eq!(p.len(Part::A), h * NX * NX);
+        debug_assert_eq!(p.len(Part::B), h * NX * NU);
+        debug_assert_eq!(p.len(Part::C), h * NX);
+        debug_assert_eq!(p.len(Part::W), h * NX * NU);
         Self {
-            q_scale: c.take(p[0]),
-            r_scale: c.take(p[1]),
-            s_scale: c.take(p[2]),
+            q_scale: c.take(p.len(Part::QScale)),
+            r_scale: c.take(p.len(Part::RScale)),
+            s_scale: c.take(p.len(Part::SScale)),
             a: c.matrices::<NX, NX>(h),
             b: c.matrices::<NX, NU>(h),
             c: c.arrays::<NX>(h),
             gamma: c.matrices::<NX, NU>(h * h),
-            p: c.take(p[7]),
+            p: c.take(p.len(Part::P)),
             xbar: c.arrays::<NX>(h + 1),
             w: c.matrices::<NX, NU>(h),
-            hess_shift: c.take(p[10]),
+            hess_shift: c.take(p.len(Part::HessShift)),
         }
     }
 }

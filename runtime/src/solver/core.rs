@@ -11,7 +11,7 @@
 //! construction.
 
 use super::condense::{sensitivity_in, CondState, CondView};
-use super::dims::{Carver, DefaultBuffer, Dims, CORE_PARTS};
+use super::dims::{Carver, CoreParts, DefaultBuffer, Dims, Part};
 use super::error::{check_finite, check_len, HessianDefect, SetupError};
 use super::kernels::{inf_norm, symv};
 use super::problem::{InputLimits, StageScales, Weights};
@@ -249,29 +249,12 @@ pub struct QpSolver<
     alg: A,
     buf: B,
     idx: I,
-    starts: [usize; CORE_PARTS + 1],
+    parts: CoreParts,
     c0: T,
     raw_mode: bool,
     ready: bool,
     has_solution: bool,
     clock: Option<ClockFn>,
-}
-
-/// Index of each part in [`Dims::core_parts`].
-mod part {
-    pub const Q_SCALE: usize = 0;
-    pub const R_SCALE: usize = 1;
-    pub const S_SCALE: usize = 2;
-    pub const GAMMA: usize = 6;
-    pub const P: usize = 7;
-    pub const XBAR: usize = 8;
-    pub const Q: usize = 11;
-    pub const SOL: usize = 12;
-    pub const LB: usize = 13;
-    pub const UB: usize = 14;
-    pub const G: usize = 15;
-    pub const H: usize = 16;
-    pub const POLY: usize = 19;
 }
 
 /// Scalars and indices a solver with algorithm `A` needs for `dims`.
@@ -395,17 +378,13 @@ impl<
             ilen,
         )?;
         let parts = dims.core_parts();
-        let mut starts = [0; CORE_PARTS + 1];
-        for k in 0..CORE_PARTS {
-            starts[k + 1] = starts[k] + parts[k];
-        }
         let mut s = Self {
             dims,
             cond,
             alg,
             buf,
             idx,
-            starts,
+            parts,
             c0: T::ZERO,
             raw_mode: false,
             ready: false,
@@ -433,18 +412,18 @@ impl<
         let parts = d.core_parts();
         let mut c = Carver::new(self.buf.as_mut());
         let cv = CondView::carve(&d, &mut c);
-        let q = c.take(parts[11]);
-        let sol = c.take(parts[12]);
+        let q = c.take(parts.len(Part::Q));
+        let sol = c.take(parts.len(Part::Sol));
         let lb = c.arrays::<NU>(d.horizon);
         let ub = c.arrays::<NU>(d.horizon);
         let g = c.arrays::<NU>(d.horizon * d.input_rows);
-        let h = c.take(parts[16]);
+        let h = c.take(parts.len(Part::H));
         let st_f = c.arrays::<NX>(d.horizon * d.state_rows);
-        let st_b = c.take(parts[18]);
-        let poly = c.take(parts[19]);
-        let poly_scratch = c.take(parts[20]);
-        let st_rhs = c.take(parts[21]);
-        let scratch = c.take(parts[22]);
+        let st_b = c.take(parts.len(Part::FRhs));
+        let poly = c.take(parts.len(Part::Poly));
+        let poly_scratch = c.take(parts.len(Part::PolyScratch));
+        let st_rhs = c.take(parts.len(Part::StRhs));
+        let scratch = c.take(parts.len(Part::Scratch));
         let alg_buf = c.rest();
         let ctx = Ctx {
             dims: d,
@@ -474,13 +453,13 @@ impl<
         (&mut self.cond, &mut self.alg, ctx)
     }
 
-    fn part(&self, k: usize) -> &[T] {
-        &self.buf.as_ref()[self.starts[k]..self.starts[k + 1]]
+    fn part(&self, p: Part) -> &[T] {
+        &self.buf.as_ref()[self.parts.range(p)]
     }
 
-    fn part_mut(&mut self, k: usize) -> &mut [T] {
-        let (a, b) = (self.starts[k], self.starts[k + 1]);
-        &mut self.buf.as_mut()[a..b]
+    fn part_mut(&mut self, p: Part) -> &mut [T] {
+        let r = self.parts.range(p);
+        &mut self.buf.as_mut()[r]
     }
 }
 

@@ -23,8 +23,94 @@ pub struct Dims {
     pub state_rows: usize,
 }
 
+/// The parts of the shared storage, in carving order ([`Dims::core_parts`] gives their
+/// lengths): the condenser's, up to [`Part::HessShift`], then the QP's and the input set's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(usize)]
+pub(crate) enum Part {
+    /// State-weight scale per stage.
+    QScale,
+    /// Input-weight scale per stage.
+    RScale,
+    /// Rate-weight scale per stage pair.
+    SScale,
+    /// `A_i`.
+    A,
+    /// `B_i`.
+    B,
+    /// `c_i`.
+    C,
+    /// The sensitivities `Gamma_{i,j}`.
+    Gamma,
+    /// The condensed Hessian `P`.
+    P,
+    /// The free response `xbar`.
+    Xbar,
+    /// Scratch of the backward recursion.
+    W,
+    /// `E U_k` of the second-order terms.
+    HessShift,
+    /// The condensed gradient `q`.
+    Q,
+    /// The solution.
+    Sol,
+    /// Lower bounds.
+    Lb,
+    /// Upper bounds.
+    Ub,
+    /// Input rows `G`.
+    G,
+    /// Their right-hand sides `h`.
+    H,
+    /// State rows `F`.
+    F,
+    /// Their right-hand sides `f`.
+    FRhs,
+    /// Polygons of the input set.
+    Poly,
+    /// Clipping scratch (two vertex lists).
+    PolyScratch,
+    /// State-row right-hand sides `f_i - F_i xbar_i`.
+    StRhs,
+    /// Scratch (`P U`).
+    Scratch,
+}
+
 /// How many parts [`Dims::core_parts`] lists.
-pub(crate) const CORE_PARTS: usize = 23;
+pub(crate) const CORE_PARTS: usize = Part::Scratch as usize + 1;
+
+/// The lengths of the shared storage's parts, read by name.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CoreParts([usize; CORE_PARTS]);
+
+impl CoreParts {
+    /// The length of part `p`.
+    pub(crate) const fn len(&self, p: Part) -> usize {
+        self.0[p as usize]
+    }
+
+    /// Where part `p` starts.
+    pub(crate) const fn start(&self, p: Part) -> usize {
+        self.sum_before(p as usize)
+    }
+
+    /// The total length of the parts before index `k`.
+    pub(crate) const fn sum_before(&self, k: usize) -> usize {
+        let mut s = 0;
+        let mut i = 0;
+        while i < k {
+            s += self.0[i];
+            i += 1;
+        }
+        s
+    }
+
+    /// The range of part `p` in the storage.
+    pub(crate) const fn range(&self, p: Part) -> core::ops::Range<usize> {
+        let a = self.start(p);
+        a..a + self.len(p)
+    }
+}
 
 impl Dims {
     /// The sizes.
@@ -71,12 +157,13 @@ impl Dims {
     /// then the problem's (linear term, solution, bounds, input rows, state rows, input
     /// polygons and their clipping scratch, the state rows' right-hand sides, a scratch
     /// vector).
-    pub(crate) const fn core_parts(&self) -> [usize; CORE_PARTS] {
+    pub(crate) const fn core_parts(&self) -> CoreParts {
         let (nx, nu, h, n) = (self.nx, self.nu, self.horizon, self.n());
         let s_len = if h > 1 { h - 1 } else { 1 };
         let m = self.input_rows;
         let mx = self.state_rows;
-        [
+        // In the order of `Part`.
+        CoreParts([
             h,                               // q_scale
             h,                               // r_scale
             s_len,                           // s_scale
@@ -100,19 +187,12 @@ impl Dims {
             2 * self.polygon_capacity() * 2, // clipping scratch (two vertex lists)
             h * mx,                          // state-row right-hand sides f_i - F_i xbar_i
             n,                               // scratch (P U)
-        ]
+        ])
     }
 
     /// Scalars of the shared storage.
     pub const fn core_len(&self) -> usize {
-        let p = self.core_parts();
-        let mut s = 0;
-        let mut i = 0;
-        while i < CORE_PARTS {
-            s += p[i];
-            i += 1;
-        }
-        s
+        self.core_parts().sum_before(CORE_PARTS)
     }
 }
 

@@ -180,3 +180,37 @@ fn tracking_qps_hot_after_perturbation() {
         }
     }
 }
+
+/// One start enum for every solver: the stand-alone dual reads a point (`Given`) as the bounds
+/// active there, and `Shifted` as the shift of its working set followed by a hot start.
+#[test]
+fn point_and_shifted_starts_of_the_one_start_enum_give_the_cold_answer() {
+    for seed in 0..20 {
+        let qp = gen::ltv(3000 + seed);
+        let mut cold = qp.solver();
+        assert_eq!(qp.solve(&mut cold, WarmStart::Cold).status, Status::Solved);
+        let u = cold.solution().to_vec();
+        let mut given = qp.solver();
+        let ig = qp.solve(&mut given, WarmStart::Given(&u));
+        assert_eq!(ig.status, Status::Solved, "seed {seed}");
+        same(&given, &cold, &qp, &format!("seed {seed}, Given"));
+        // A point with a NaN gives no working set: a cold start, the same answer.
+        let mut bad = qp.solver();
+        let nan = vec![f64::NAN; u.len()];
+        assert_eq!(
+            qp.solve(&mut bad, WarmStart::Given(&nan)).status,
+            Status::Solved
+        );
+        same(&bad, &cold, &qp, &format!("seed {seed}, Given(NaN)"));
+
+        let (mut a, mut b) = (qp.solver(), qp.solver());
+        let _ = qp.solve(&mut a, WarmStart::Cold);
+        let _ = qp.solve(&mut b, WarmStart::Cold);
+        a.shift_working_set(true);
+        let ia = qp.solve(&mut a, WarmStart::Previous);
+        let ib = qp.solve(&mut b, WarmStart::Shifted);
+        assert_eq!(ia, ib, "seed {seed}");
+        assert_eq!(a.solution(), b.solution());
+        same(&b, &cold, &qp, &format!("seed {seed}, Shifted"));
+    }
+}

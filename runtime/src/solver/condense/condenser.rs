@@ -35,14 +35,8 @@ impl<const NX: usize, const NU: usize, T: Real, B: AsRef<[T]> + AsMut<[T]>>
 {
     /// Scalars of the storage for `dims`.
     pub const fn storage_len(dims: &Dims) -> usize {
-        let p = dims.core_parts();
-        let mut s = 0;
-        let mut i = 0;
-        while i < 11 {
-            s += p[i];
-            i += 1;
-        }
-        s
+        // The condenser's parts: those before the QP's gradient.
+        dims.core_parts().start(Part::Q)
     }
 
     /// A condenser on the given storage (at least [`Condenser::storage_len`] scalars).
@@ -75,10 +69,8 @@ impl<const NX: usize, const NU: usize, T: Real, B: AsRef<[T]> + AsMut<[T]>>
         (&mut self.state, CondView::carve(&self.dims, &mut c))
     }
 
-    fn part(&self, k: usize) -> &[T] {
-        let p = self.dims.core_parts();
-        let start: usize = p[..k].iter().sum();
-        &self.buf.as_ref()[start..start + p[k]]
+    fn part(&self, p: Part) -> &[T] {
+        &self.buf.as_ref()[self.dims.core_parts().range(p)]
     }
 
     /// Horizon `H`.
@@ -106,7 +98,7 @@ impl<const NX: usize, const NU: usize, T: Real, B: AsRef<[T]> + AsMut<[T]>>
 
     /// The condensed Hessian `P` (column-major, `n x n`).
     pub fn hessian(&self) -> &[T] {
-        self.part(7)
+        self.part(Part::P)
     }
 
     /// The right-hand side: writes `q` (length `n`) and returns `c0`, for the initial state

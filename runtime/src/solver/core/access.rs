@@ -13,7 +13,7 @@ impl<
 {
     /// The stacked inputs of the last solve.
     pub fn solution_flat(&self) -> &[T] {
-        self.part(part::SOL)
+        self.part(Part::Sol)
     }
 
     /// Drops the stored solution (and the algorithm's warm state), so that `Previous` and
@@ -25,7 +25,7 @@ impl<
 
     /// The linear term `q` of the last solve (or of `load_qp`).
     pub fn linear_term(&self) -> &[T] {
-        self.part(part::Q)
+        self.part(Part::Q)
     }
 
     /// The constant `c0` of the last solve (or of `load_qp`).
@@ -35,17 +35,17 @@ impl<
 
     /// The Hessian in use (condensed or loaded), column-major.
     pub fn hessian(&self) -> &[T] {
-        self.part(part::P)
+        self.part(Part::P)
     }
 
     /// `G_{i,k}`, the sensitivity of `x_i` (i = 1..H) to `u_k` (k < i), of the last model.
     pub fn sensitivity(&self, i: usize, k: usize) -> [[T; NU]; NX] {
-        sensitivity_in::<NX, NU, T>(self.part(part::GAMMA), self.dims.horizon, i, k)
+        sensitivity_in::<NX, NU, T>(self.part(Part::Gamma), self.dims.horizon, i, k)
     }
 
     /// The free response `xbar_i` (i = 0..H) of the last solve.
     pub fn free_response(&self, i: usize) -> [T; NX] {
-        core::array::from_fn(|r| self.part(part::XBAR)[i * NX + r])
+        core::array::from_fn(|r| self.part(Part::Xbar)[i * NX + r])
     }
 
     /// Whether a model or QP is loaded and prepared.
@@ -97,8 +97,8 @@ impl<
     pub fn max_state_violation(&self) -> T {
         let d = self.dims;
         let sol = self.solution_flat();
-        let st_f = self.part(17);
-        let st_b = self.part(18);
+        let st_f = self.part(Part::F);
+        let st_b = self.part(Part::FRhs);
         let mut worst = T::ZERO;
         for i in 1..=d.horizon {
             let mut x = self.free_response(i);

@@ -46,7 +46,7 @@ impl<
         let (n, h, m, mx) = (d.n(), d.horizon, d.input_rows, d.state_rows);
         let mut g = Vec::new();
         let mut rhs = Vec::new();
-        let (gin, hin) = (self.part(part::G), self.part(part::H));
+        let (gin, hin) = (self.part(Part::G), self.part(Part::H));
         for i in 0..h {
             for r in 0..m {
                 let b = hin[i * m + r];
@@ -61,7 +61,11 @@ impl<
             }
         }
         if !self.raw_mode {
-            let (st_f, st_b, st_rhs) = (self.part(17), self.part(18), self.part(21));
+            let (st_f, st_b, st_rhs) = (
+                self.part(Part::F),
+                self.part(Part::FRhs),
+                self.part(Part::StRhs),
+            );
             for i in 1..=h {
                 for k in 0..mx {
                     let r = (i - 1) * mx + k;
@@ -70,7 +74,7 @@ impl<
                     }
                     let mut row = vec![T::ZERO; n];
                     let f: [T; NX] = core::array::from_fn(|x| st_f[r * NX + x]);
-                    condensed_state_row::<NX, NU, T>(self.part(part::GAMMA), h, i, &f, &mut row);
+                    condensed_state_row::<NX, NU, T>(self.part(Part::Gamma), h, i, &f, &mut row);
                     g.push(row);
                     rhs.push(st_rhs[r]);
                 }
@@ -81,8 +85,8 @@ impl<
             p: self.hessian().to_vec(),
             q: self.linear_term().to_vec(),
             c0: self.c0,
-            lb: self.part(part::LB).to_vec(),
-            ub: self.part(part::UB).to_vec(),
+            lb: self.part(Part::Lb).to_vec(),
+            ub: self.part(Part::Ub).to_vec(),
             g,
             h: rhs,
         }

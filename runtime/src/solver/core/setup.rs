@@ -49,7 +49,7 @@ impl<
     pub fn algorithm_storage(&self) -> (&A, &[T], &[u16]) {
         (
             &self.alg,
-            &self.buf.as_ref()[self.starts[CORE_PARTS]..],
+            &self.buf.as_ref()[self.dims.core_len()..],
             self.idx.as_ref(),
         )
     }
@@ -97,9 +97,9 @@ impl<
     pub fn stage_scales(&self) -> StageScales<'_, T> {
         let h = self.dims.horizon;
         StageScales {
-            q: self.part(part::Q_SCALE),
-            r: self.part(part::R_SCALE),
-            s: &self.part(part::S_SCALE)[..h - 1],
+            q: self.part(Part::QScale),
+            r: self.part(Part::RScale),
+            s: &self.part(Part::SScale)[..h - 1],
         }
     }
 
@@ -186,16 +186,16 @@ impl<
         let d = self.dims;
         let m = d.input_rows;
         let pl = d.polygon_len();
-        let lb = self.part(part::LB);
-        let ub = self.part(part::UB);
+        let lb = self.part(Part::Lb);
+        let ub = self.part(Part::Ub);
         StageSet {
             lo: lb[i * NU..(i + 1) * NU].try_into().expect("NU bounds"),
             hi: ub[i * NU..(i + 1) * NU].try_into().expect("NU bounds"),
-            g: self.part(part::G)[i * m * NU..(i + 1) * m * NU]
+            g: self.part(Part::G)[i * m * NU..(i + 1) * m * NU]
                 .as_chunks::<NU>()
                 .0,
-            h: &self.part(part::H)[i * m..(i + 1) * m],
-            poly: &self.part(part::POLY)[i * pl..(i + 1) * pl],
+            h: &self.part(Part::H)[i * m..(i + 1) * m],
+            poly: &self.part(Part::Poly)[i * pl..(i + 1) * pl],
         }
     }
 
@@ -303,8 +303,8 @@ impl<
         check_finite("q", q)?;
         check_finite("c0", &[c0])?;
         check_symmetric(p, n)?;
-        self.part_mut(part::P).copy_from_slice(p);
-        self.part_mut(part::Q).copy_from_slice(q);
+        self.part_mut(Part::P).copy_from_slice(p);
+        self.part_mut(Part::Q).copy_from_slice(q);
         self.c0 = c0;
         self.raw_mode = true;
         self.cond.model_set = false;

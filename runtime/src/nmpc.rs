@@ -570,6 +570,11 @@ impl<S: LtvQp<3, 2>, B: AsRef<[S::Real]> + AsMut<[S::Real]>> Nmpc<S, B> {
         }
         rollout_into(z0, v.u, dt, v.z);
         info.objective = cost_of(qp, h, v.z, v.u, refs, u_ref, u_prev);
+        // Data far out of range (an input applied last of 1e160) overflow the cost: the
+        // inputs still lie in the input set, but no optimum was certified.
+        if !info.objective.is_finite() {
+            info.status = SolveStatus::NumericalError;
+        }
         info
     }
 }

@@ -6,8 +6,8 @@ use super::output::say;
 use super::CliError;
 use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Row, Status};
 use agv_runtime::solver::{
-    ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, FistaQp, FistaSettings, InputSet,
-    SolveInfo, WarmStart, Weights,
+    zero_row_tol, ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, FistaQp, FistaSettings,
+    InputSet, SolveInfo, SolveStatus, WarmStart, Weights,
 };
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -111,6 +111,8 @@ struct Problem {
     a: Vec<f64>,
     b: Vec<f64>,
     a_origin: Vec<usize>,
+    /// Rows of zeros whose `h` is below `-zero_row_tol`: no point satisfies them.
+    broken_zero_rows: Vec<usize>,
     start: Vec<f64>,
 }
 
@@ -145,17 +147,16 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
     let ub = vec_key_inf(o, "ub", n)?;
     let gm = mat_key(o, "G", None, Some(n))?;
     let hv = vec_key(o, "h", Some(gm.len()))?;
+    check_symmetric(&pm)?;
     let mut per_stage: Vec<Vec<usize>> = vec![Vec::new(); stages];
     let mut dense = Vec::new();
+    let mut broken_zero_rows = Vec::new();
     for (r, row) in gm.iter().enumerate() {
         let nz: Vec<usize> = (0..n).filter(|&j| row[j] != 0.0).collect();
         match nz.first() {
-            None if hv[r] < 0.0 => {
-                return Err(CliError::Input(format!(
-                    "key `h`: row {r} of G is zero and h[{r}] = {} < 0: no point satisfies it",
-                    hv[r]
-                )));
-            }
+            // A row of zeros holds when h is not below rounding; beyond that no point
+            // satisfies it, which the solve reports as `infeasible`.
+            None if hv[r] < -zero_row_tol::<f64>() => broken_zero_rows.push(r),
             None => {}
             Some(&j0) if nz.iter().all(|&j| j / NU == j0 / NU) => per_stage[j0 / NU].push(r),
             Some(_) => dense.push(r),
@@ -207,8 +208,28 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
         a: dense.iter().flat_map(|&r| gm[r].iter().copied()).collect(),
         b: dense.iter().map(|&r| hv[r]).collect(),
         a_origin: dense,
+        broken_zero_rows,
         start,
     })
+}
+
+/// `Err` naming the first pair unless `P` is symmetric to `1e-9` of its largest entry (the
+/// condensed core's test): the dual reads only the lower triangle, so an asymmetric `P`
+/// would be solved as a different QP.
+fn check_symmetric(pm: &[Vec<f64>]) -> Result<(), CliError> {
+    let n = pm.len();
+    let big = pm.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    for i in 0..n {
+        for j in 0..i {
+            let (ij, ji) = (pm[i][j], pm[j][i]);
+            if (ij - ji).abs() > 1e-9 * big.max(f64::MIN_POSITIVE) {
+                return Err(CliError::Input(format!(
+                    "key `P`: not symmetric: P[{i}][{j}] = {ij} but P[{j}][{i}] = {ji}"
+                )));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -277,9 +298,38 @@ fn solve_object(
             p.a_origin[0]
         )));
     }
+    if !p.broken_zero_rows.is_empty() {
+        return Ok(infeasible_at_zero_rows(&p));
+    }
     match solver {
         QpSolverKind::Dual => solve_dual(&p, max_iter, repeats),
         _ => solve_core(&p, solver, eps, max_iter, repeats),
+    }
+}
+
+/// The answer for a QP with a row `0 <= h < -tol`: `infeasible`, those rows named, no solve.
+fn infeasible_at_zero_rows(p: &Problem) -> QpResult {
+    QpResult {
+        u: vec![0.0; p.n],
+        info: SolveInfo {
+            status: SolveStatus::Infeasible,
+            iterations: 0,
+            qp_iterations: 0,
+            primal_residual: f64::INFINITY,
+            dual_residual: f64::INFINITY,
+            objective: f64::NAN,
+            solve_time_s: 0.0,
+            active: 0,
+        },
+        setup_time_s: 0.0,
+        solve_time_s: 0.0,
+        refactorizations: None,
+        infeasible_rows: p
+            .broken_zero_rows
+            .iter()
+            .map(|r| format!("G[{r}]"))
+            .collect(),
+        kkt_residual: None,
     }
 }
 

@@ -10,6 +10,7 @@ use std::process::Command;
 mod all;
 mod dynamics;
 mod engine;
+mod hostile_solvers;
 mod interrupt;
 mod planning;
 mod scenarios;

@@ -51,3 +51,39 @@ proptest! {
         }
     }
 }
+
+/// Issue 22, item 3: far outside the data's range (an input applied last of 1e160, a
+/// reference of 1e200) every solver keeps the limits in every status; FISTA's projection
+/// once compared squared distances that overflow and left the box corner (0.4, -0.4).
+#[test]
+fn far_out_data_keeps_the_limits_for_every_solver() {
+    let limits = KinematicLimits::default();
+    for solver in [
+        QpSolverKind::Dual,
+        QpSolverKind::ActiveSet,
+        QpSolverKind::Fista,
+        QpSolverKind::Admm,
+    ] {
+        for rti in [false, true] {
+            for case in 0..3 {
+                let mut p = problem(7, [0.4, 0.0], Some([1e160, -1e160]), limits);
+                match case {
+                    0 => {}
+                    1 => p.refs[3] = 1e200,
+                    _ => {
+                        p.u_prev = None;
+                        p.refs[4] = -1e200;
+                    }
+                }
+                let r = solve(&p, rti, solver).expect("valid limits");
+                for u in &r.u {
+                    assert!(
+                        limits.contains(u[0], u[1], 1e-12),
+                        "{solver:?} rti {rti} case {case}: {u:?} outside ({:?})",
+                        r.info.status
+                    );
+                }
+            }
+        }
+    }
+}

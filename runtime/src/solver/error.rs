@@ -157,6 +157,17 @@ pub enum HessianDefect {
         /// The estimate.
         value: f64,
     },
+    /// A Cholesky pivot is positive but below the square root of the smallest normal
+    /// number: `P^{-1}` and the products with it overflow, so no answer could be trusted.
+    #[error(
+        "Cholesky pivot {pivot} is {value:e}, below sqrt(MIN_POSITIVE): too small to factor in this precision (scale P and q up)"
+    )]
+    TooSmall {
+        /// The pivot.
+        pivot: usize,
+        /// Its value.
+        value: f64,
+    },
     /// A Cholesky pivot is not positive.
     #[error("Cholesky pivot {pivot} is {value:e}")]
     Pivot {

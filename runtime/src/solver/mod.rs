@@ -57,7 +57,7 @@ pub use kernels::{inf_norm, quad_form, symv};
 #[cfg(feature = "std")]
 pub use problem::InputSet;
 pub use problem::{limit_rows, InputLimits, StageScales, Weights};
-pub use project::StageSet;
+pub use project::{zero_row_tol, StageSet};
 pub use settings::{ActiveSetSettings, AdmmSettings, FistaSettings, SolverSettings};
 pub use status::{Iterate, SolveInfo, SolveStatus, WarmStart};
 pub use traits::LtvQp;

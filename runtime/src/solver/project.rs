@@ -91,21 +91,31 @@ impl<const NU: usize, T: Real> StageSet<'_, NU, T> {
             p[0].clamp(self.lo[0], self.hi[0]),
             p[1].clamp(self.lo[1], self.hi[1]),
         ];
-        let mut best_d = T::INFINITY;
-        let (nv, verts, edges, normals) = split_poly(self.poly);
-        for k in 0..nv {
-            let v = [verts[2 * k], verts[2 * k + 1]];
-            let (e, inv) = ([edges[3 * k], edges[3 * k + 1]], edges[3 * k + 2]);
-            let (nrm, off) = ([normals[3 * k], normals[3 * k + 1]], normals[3 * k + 2]);
-            if nrm[0] * p[0] + nrm[1] * p[1] <= off && inv > T::ZERO {
-                continue;
+        // Squared distances overflow for a point beyond 1e154: then they are compared in
+        // units of the point's size (a second pass, so ordinary points keep their rounding).
+        let far = p[0].abs().max(p[1].abs()).max(T::ONE);
+        for scale in [T::ONE, T::ONE / far] {
+            let mut best_d = T::INFINITY;
+            let (nv, verts, edges, normals) = split_poly(self.poly);
+            for k in 0..nv {
+                let v = [verts[2 * k], verts[2 * k + 1]];
+                let (e, inv) = ([edges[3 * k], edges[3 * k + 1]], edges[3 * k + 2]);
+                let (nrm, off) = ([normals[3 * k], normals[3 * k + 1]], normals[3 * k + 2]);
+                if nrm[0] * p[0] + nrm[1] * p[1] <= off && inv > T::ZERO {
+                    continue;
+                }
+                let t =
+                    (((p[0] - v[0]) * e[0] + (p[1] - v[1]) * e[1]) * inv).clamp(T::ZERO, T::ONE);
+                let c = [v[0] + t * e[0], v[1] + t * e[1]];
+                let (dx, dy) = ((c[0] - p[0]) * scale, (c[1] - p[1]) * scale);
+                let d = dx * dx + dy * dy;
+                if d < best_d {
+                    best_d = d;
+                    best = c;
+                }
             }
-            let t = (((p[0] - v[0]) * e[0] + (p[1] - v[1]) * e[1]) * inv).clamp(T::ZERO, T::ONE);
-            let c = [v[0] + t * e[0], v[1] + t * e[1]];
-            let d = (c[0] - p[0]) * (c[0] - p[0]) + (c[1] - p[1]) * (c[1] - p[1]);
-            if d < best_d {
-                best_d = d;
-                best = c;
+            if best_d.is_finite() {
+                break;
             }
         }
         u[0] = best[0];
@@ -156,7 +166,9 @@ pub(crate) fn validate_stage<const NU: usize, T: Real>(
         if a.iter().any(|x| !x.is_finite()) || b.is_nan() || *b == T::NEG_INFINITY {
             return err(InputConflict::RowNotFinite { row });
         }
-        if a.iter().all(|&x| x == T::ZERO) && *b < T::ZERO {
+        // A row of zeros holds where its right-hand side is not below rounding
+        // ([`zero_row_tol`]: generated QPs give `h = -3e-17`); beyond that nothing holds.
+        if a.iter().all(|&x| x == T::ZERO) && *b < -zero_row_tol::<T>() {
             return err(InputConflict::ZeroRow {
                 row,
                 rhs: b.to_f64(),
@@ -175,8 +187,14 @@ pub(crate) fn validate_stage<const NU: usize, T: Real>(
     Ok(())
 }
 
+/// How far below zero the right-hand side of a row of zeros may be and the row still holds
+/// (`0 <= b` judged to rounding): `sqrt(eps)` (1.5e-8 in `f64`).
+pub fn zero_row_tol<T: Real>() -> T {
+    T::EPSILON.sqrt()
+}
+
 /// Half-plane `j` as `a' u <= b` of a two-input set: 0..4 the box sides, then the rows
-/// (`None` for an infinite right-hand side).
+/// (`None` for an infinite right-hand side or a row of zeros, which holds).
 #[inline]
 fn halfplane<const NU: usize, T: Real>(
     lo: &[T; 2],
@@ -193,7 +211,7 @@ fn halfplane<const NU: usize, T: Real>(
         3 => lo[1].is_finite().then_some(([z, -o], -lo[1])),
         _ => {
             let (a, b) = (&g[j - 4], h[j - 4]);
-            b.is_finite().then_some(([a[0], a[1]], b))
+            (b.is_finite() && (a[0] != z || a[1] != z)).then_some(([a[0], a[1]], b))
         }
     }
 }
@@ -266,7 +284,8 @@ pub(crate) fn build_polygon<const NU: usize, T: Real>(
     cur[..8].copy_from_slice(&[x0, y0, x1, y0, x1, y1, x0, y1]);
     let mut n = 4;
     for (a, &b) in g.iter().zip(h) {
-        if !b.is_finite() {
+        // A row of zeros holds (validated against `zero_row_tol`): nothing to clip.
+        if !b.is_finite() || (a[0] == T::ZERO && a[1] == T::ZERO) {
             continue;
         }
         let mut m = 0;
@@ -404,6 +423,54 @@ mod tests {
                 "p = {p:?}: distance {d} below the grid's {b}"
             );
         }
+    }
+
+    /// A point beyond 1e154 (a gradient step with `u_prev = 1e160`) still lands in the set:
+    /// the squared distances that overflow are compared in the point's own units.
+    #[test]
+    fn far_points_project_into_the_set() {
+        let owned = diamond();
+        let set = owned.set();
+        for p in [
+            [1e160, -1e160],
+            [-1e300, 1e300],
+            [1e200, 3.0],
+            [f64::MAX, f64::MAX],
+        ] {
+            let mut u = p;
+            set.project(&mut u);
+            assert!(set.contains(&u, 1e-12), "{p:?} -> {u:?} outside the set");
+        }
+        let mut u = [1e160, -1e160];
+        set.project(&mut u);
+        assert!(
+            (u[0] - 0.28).abs() < 1e-12 && (u[1] + 0.4).abs() < 1e-12,
+            "{u:?}"
+        );
+    }
+
+    /// Issue 22, item 14: a row of zeros holds when its right-hand side is a rounding-level
+    /// negative, and is a conflict beyond the tolerance.
+    #[test]
+    fn zero_rows_are_judged_by_the_tolerance() {
+        let (lo, hi) = ([0.0, -0.4], [0.4, 0.4]);
+        let g = [[1.0, 0.8], [0.0, 0.0]];
+        validate_stage(0, &lo, &hi, &g, &[0.6, -3e-17]).unwrap();
+        let owned = Owned::new(lo, hi, &g, &[0.6, -3e-17]);
+        let mut u = [1.0, 1.0];
+        owned.set().project(&mut u);
+        assert!(owned.set().contains(&u, 1e-12), "{u:?}");
+        let e = validate_stage(0, &lo, &hi, &g, &[0.6, -1e-3]).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SetupError::EmptyInputSet {
+                    conflict: InputConflict::ZeroRow { row: 1, .. },
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
     }
 
     #[test]

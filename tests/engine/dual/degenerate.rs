@@ -358,3 +358,89 @@ fn iteration_and_time_caps() {
     let info = s.solve_timed(qp.data(), WarmStart::Cold, &mut || false);
     assert_eq!(info.status, Status::Solved);
 }
+
+/// Issue 22, item 2: a huge gradient leaves rounding of the order of the answer. `Solved` is
+/// never reported for a point that breaks a bound or row beyond `feasibility_tol` in the
+/// row's own scale, and a solved objective is the direct `0.5 U'PU + q'U`.
+#[test]
+fn huge_gradients_are_never_solved_with_rows_broken() {
+    let tol = DualSettings::<f64>::default().feasibility_tol;
+    let (mut solved, mut refused) = (0, 0);
+    for seed in 0..12 {
+        for scale in [1e3, -1e8, 1e20, -1e20, 1e50, 1e150, -1e150] {
+            let mut qp = gen::ltv(5000 + seed);
+            for (i, x) in qp.q.iter_mut().enumerate() {
+                *x = if i % 3 == 0 {
+                    scale
+                } else {
+                    scale * 0.5 * x.signum()
+                };
+            }
+            let mut s = qp.solver();
+            let info = qp.solve(&mut s, WarmStart::Cold);
+            if info.status != Status::Solved {
+                assert_eq!(
+                    info.status,
+                    Status::NumericalError,
+                    "seed {seed} q {scale:e}"
+                );
+                refused += 1;
+                continue;
+            }
+            solved += 1;
+            let u = s.solution();
+            let unorm = u.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+            let n = qp.n();
+            for j in 0..n {
+                for (v, b) in [(u[j] - qp.ub[j], qp.ub[j]), (qp.lb[j] - u[j], qp.lb[j])] {
+                    assert!(
+                        v <= tol * unorm.max(b.abs()),
+                        "seed {seed} q {scale:e}: bound {j} by {v:e}"
+                    );
+                }
+            }
+            for (k, &b) in qp.b.iter().enumerate() {
+                let a = &qp.a[k * n..(k + 1) * n];
+                let norm = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let v = (a.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() - b) / norm;
+                assert!(
+                    v <= tol * unorm.max(b.abs() / norm),
+                    "seed {seed} q {scale:e}: row {k} by {v:e}"
+                );
+            }
+            let direct = qp.objective(u);
+            assert!(
+                (info.objective - direct).abs() <= 1e-9 * direct.abs().max(1.0),
+                "seed {seed} q {scale:e}: objective {} vs {direct}",
+                info.objective
+            );
+        }
+    }
+    // Both answers occur: the test sees each side of the check.
+    assert!(
+        solved > 0 && refused > 0,
+        "solved {solved}, refused {refused}"
+    );
+}
+
+/// Issue 22, item 12: `P = 1e-300 I` is positive definite, but its inverse overflows; it is
+/// refused naming the pivot instead of being solved into `infeasible`.
+#[test]
+fn a_hessian_too_small_for_the_precision_is_refused() {
+    let qp = base();
+    let mut s = qp.solver();
+    let n = qp.n();
+    let mut p = vec![0.0; n * n];
+    for j in 0..n {
+        p[j * n + j] = 1e-300;
+    }
+    match s.set_hessian(&p) {
+        Err(DualError::TooSmall { column: 0, pivot }) => assert_eq!(pivot, 1e-300),
+        other => panic!("{other:?}"),
+    }
+    // Small but representable: accepted.
+    for x in p.iter_mut() {
+        *x *= 1e200;
+    }
+    s.set_hessian(&p).unwrap();
+}

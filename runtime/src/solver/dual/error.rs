@@ -50,6 +50,15 @@ pub enum DualError {
         /// The pivot found.
         pivot: f64,
     },
+    /// A Cholesky pivot passes the relative test but is below the square root of the
+    /// smallest normal number (`P = 1e-300 I`, say): `P^{-1}` and the products with it
+    /// overflow, so the Hessian is refused rather than solved into a meaningless status.
+    TooSmall {
+        /// The column whose pivot failed.
+        column: usize,
+        /// The pivot found.
+        pivot: f64,
+    },
 }
 
 impl fmt::Display for DualError {
@@ -78,6 +87,10 @@ impl fmt::Display for DualError {
             Self::NotPositiveDefinite { column, pivot } => write!(
                 f,
                 "the Hessian is not positive definite: Cholesky pivot {pivot:e} at column {column}"
+            ),
+            Self::TooSmall { column, pivot } => write!(
+                f,
+                "the Hessian is too small to factor in this precision: Cholesky pivot {pivot:e} at column {column} is below sqrt(MIN_POSITIVE) (scale P and q up)"
             ),
         }
     }
@@ -119,6 +132,12 @@ impl From<DualError> for SetupError {
             DualError::NonFinite { what, index } => SetupError::NonFinite { what, index },
             DualError::NotPositiveDefinite { column, pivot } => SetupError::NotPositiveDefinite {
                 defect: HessianDefect::Pivot {
+                    pivot: column,
+                    value: pivot,
+                },
+            },
+            DualError::TooSmall { column, pivot } => SetupError::NotPositiveDefinite {
+                defect: HessianDefect::TooSmall {
                     pivot: column,
                     value: pivot,
                 },

@@ -21,6 +21,13 @@ pub struct DualSettings<T> {
     /// rounding level of the pivot of an exactly dependent row, well below the pivots of
     /// nearly parallel independent rows (which an ill-conditioned `P` produces).
     pub zero_tol: T,
+    /// A solve ends [`Solved`](crate::solver::SolveStatus::Solved) only when every bound and
+    /// row holds in its own scale: `(a'U - b) / ||a|| <= feasibility_tol max(1, |b| / ||a||,
+    /// ||U||_inf)`; otherwise it is a
+    /// [`NumericalError`](crate::solver::SolveStatus::NumericalError) (a gradient of 1e20
+    /// leaves rounding of the order of the answer, which the KKT scale of `primal_tol`
+    /// accepts). Default `sqrt(eps)` (1.5e-8 in `f64`, 3.5e-4 in `f32`).
+    pub feasibility_tol: T,
     /// The Hessian is rejected when a Cholesky pivot is not above `pd_tol max_j P[j, j]`.
     /// Default `100 eps`.
     pub pd_tol: T,
@@ -65,6 +72,7 @@ impl<T: Real> Default for DualSettings<T> {
             max_iter: 1000,
             primal_tol: tol,
             dual_tol: tol,
+            feasibility_tol: eps.sqrt(),
             zero_tol: T::from_f64(100.0) * eps,
             pd_tol: T::from_f64(100.0) * eps,
             refine_steps: 1,
@@ -95,6 +103,7 @@ impl<T: Real> DualSettings<T> {
             ("primal_tol", self.primal_tol),
             ("dual_tol", self.dual_tol),
             ("refine_tol", self.refine_tol),
+            ("feasibility_tol", self.feasibility_tol),
         ] {
             require(ok(x), name, x.to_f64(), "must be finite and >= 0")?;
         }

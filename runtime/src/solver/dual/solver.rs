@@ -412,7 +412,9 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
             pnorm = pnorm.max(kernels::abs_sum(col));
         }
         self.st.pnorm = pnorm;
-        let tol = self.settings.pd_tol * dmax;
+        // Relative to the diagonal, and not below sqrt(MIN_POSITIVE), where P^{-1} overflows.
+        let rel = self.settings.pd_tol * dmax;
+        let tol = rel.max(T::MIN_POSITIVE.sqrt());
         self.st.refactorizations += 1;
         let r = factor(self.st.simd, w.p, w.l, w.lr, w.linv, n, tol);
         if let Err((column, pivot)) = r {
@@ -425,6 +427,12 @@ impl<T: Real, B: AsRef<[T]> + AsMut<[T]>, I: AsRef<[u16]> + AsMut<[u16]>> DualQp
                         });
                     }
                 }
+            }
+            if pivot > rel {
+                return Err(DualError::TooSmall {
+                    column,
+                    pivot: pivot.to_f64(),
+                });
             }
             return Err(DualError::NotPositiveDefinite {
                 column,

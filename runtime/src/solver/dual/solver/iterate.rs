@@ -206,6 +206,43 @@ impl<'a, T: Real> Ctx<'a, T> {
         (code, worst)
     }
 
+    /// After [`most_violated`](Self::most_violated) found nothing to add: whether a bound or
+    /// row is broken beyond [`DualSettings::feasibility_tol`] in its own scale, from the
+    /// violations it left in the buffer (`(a'U - b) / ||a||`). The KKT scale of `primal_tol`
+    /// grows with `||q||`; a row's own scale does not.
+    #[inline(always)]
+    pub(super) fn breaks_a_row(&self, data: &Data<T>) -> bool {
+        let lay = self.lay;
+        let n = lay.n;
+        let ni = lay.total_input_rows();
+        let w = &self.w;
+        let tol = self.set.feasibility_tol;
+        let unorm = T::ONE.max(kernels::inf_norm(w.u));
+        let (vu, rest) = w.viol.split_at(n);
+        let (vl, rest) = rest.split_at(n);
+        let (vi, vd) = rest.split_at(ni);
+        let over = |v: T, rhs: T| v > tol * unorm.max(rhs.abs());
+        for j in 0..n {
+            if over(vu[j], data.ub[j]) || over(vl[j], data.lb[j]) {
+                return true;
+            }
+        }
+        for i in 0..ni {
+            if data.h[i].is_finite() && over(vi[i], data.h[i] * w.gin_inv[i]) {
+                return true;
+            }
+        }
+        // The dense rows' violations are in the buffer unless they were skipped this pass.
+        if !(self.set.dense_last && vu.iter().chain(vl).chain(vi).any(|&v| v > self.st.ptol)) {
+            for k in 0..lay.dense_rows {
+                if data.b[k].is_finite() && over(vd[k], data.b[k] * w.ad_inv[k]) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
     /// The null-space step of a dependent last row into `lams[..=sing]`.
     #[inline(always)]
     pub(super) fn singular_direction<const F: bool>(&mut self) {
@@ -476,7 +513,7 @@ impl<'a, T: Real> Ctx<'a, T> {
                     // No row outside the working set is violated. A violated row inside it
                     // means the working set's factor has lost its accuracy (nearly dependent
                     // rows that the singularity test let through): not a solution.
-                    break if worst > self.st.ptol {
+                    break if worst > self.st.ptol || self.breaks_a_row(data) {
                         Status::NumericalError
                     } else {
                         Status::Solved
@@ -538,7 +575,16 @@ impl<'a, T: Real> Ctx<'a, T> {
             // objective -0.5 (||w0||^2 + lambda'd): O(k) instead of O(n k).
             let w = &mut self.w;
             let k = self.st.nact;
-            objective = -T::HALF * (self.st.w0sq + dot::<T, F>(&w.lam[..k], &w.dv[..k]));
+            let ld = dot::<T, F>(&w.lam[..k], &w.dv[..k]);
+            objective = -T::HALF * (self.st.w0sq + ld);
+            // The dual form cancels terms of the size of ||w0||^2: where their rounding is
+            // not small beside the objective (a gradient of 1e20), evaluate it directly.
+            let big = self.st.w0sq.abs().max(ld.abs());
+            if T::from_f64(16.0) * T::EPSILON * big
+                > T::from_f64(1e-12) * (T::ONE + objective.abs())
+            {
+                objective = direct_objective(w.p, w.qc, w.u);
+            }
             let finite = w.u.iter().fold(true, |f, x| f & x.is_finite());
             if !objective.is_finite() || !finite {
                 status = Status::NumericalError;
@@ -574,6 +620,21 @@ impl<'a, T: Real> Ctx<'a, T> {
         self.st.info = info;
         info
     }
+}
+
+/// `0.5 U'PU + q'U` from the lower triangle of `P` (column-major `n x n`).
+fn direct_objective<T: Real>(p: &[T], q: &[T], u: &[T]) -> T {
+    let n = u.len();
+    let mut quad = T::ZERO;
+    for j in 0..n {
+        let col = &p[j * n..(j + 1) * n];
+        let mut off = T::ZERO;
+        for i in j + 1..n {
+            off += col[i] * u[i];
+        }
+        quad += u[j] * (T::HALF * col[j] * u[j] + off);
+    }
+    quad + q.iter().zip(u).fold(T::ZERO, |s, (a, b)| s + *a * *b)
 }
 
 /// Normalised violations `(g'u_s - h) / ||g||` of the input rows into `out`, `NU` inputs

@@ -192,6 +192,14 @@ impl TuningSettings {
         }
     }
 
+    /// The most evaluations [`tune`] runs for `baseline`: the full grid, then two
+    /// neighbours per dimension in each of at most `max_iterations` compass iterations.
+    pub fn max_evaluations(&self, baseline: Baseline) -> usize {
+        let dims = self.dimensions(baseline);
+        let grid: usize = dims.iter().map(|d| d.grid.len()).product();
+        grid + self.max_iterations * 2 * dims.len()
+    }
+
     /// Checks every dimension: a non-empty grid inside a finite range `lo <= hi`, a positive
     /// `min_step`, the number of dimensions each baseline has.
     ///

@@ -215,6 +215,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
             }
         }
     }
+    super::budget::check_runs(
+        &format!("--scenario {}", a.scenario),
+        cases.len(),
+        plan.mpc_reference.duration(),
+    )?;
     if cases.len() > MAX_RUNS {
         return Err(CliError::Input(format!(
             "{} faults x 3 loads x {} seeds = {} runs: allowed at most {MAX_RUNS} (fewer --seeds or faults)",

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod budget;
 pub mod default_run;
 pub mod dynamics;
 pub mod faults;

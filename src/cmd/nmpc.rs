@@ -91,6 +91,11 @@ pub fn parse_problem_text(text: &str) -> Result<Problem, CliError> {
     parse_problem(&super::json::parse_object(text)?)
 }
 
+/// Wall-time cap of one NMPC solve (s), shared by its QPs: each of the SQP's at most
+/// `max_sqp_iter` QPs stops at its share with `max_time` (the primal active set is bounded by
+/// its iteration cap instead).
+pub const SOLVE_TIME_CAP_S: f64 = 10.0;
+
 /// The longest horizon a problem file may have: the condensed QP of `H` steps is dense in
 /// `2H` inputs (`H = 500`: an 8 MB Hessian, factored in milliseconds).
 pub const MAX_HORIZON: usize = 500;
@@ -207,18 +212,27 @@ pub fn solve(p: &Problem, rti: bool, solver: QpSolverKind) -> Result<NmpcResult,
     let h = p.dt.len();
     // Exactly the problem's limits (four diamond rows when it may reverse).
     let set = InputSet::from_limits_exact(h, &p.limits);
+    // Each QP of the SQP gets its share of the solve's time cap (the iterative solvers have
+    // no bound on their work otherwise: ADMM at H = 500 with u_prev = 1e6 ran 48 s).
+    let time_limit = SOLVE_TIME_CAP_S / NmpcSettings::default().max_sqp_iter as f64;
     let fista = FistaSettings {
         eps_abs: 1e-10,
         max_iter: 20000,
+        time_limit,
         ..FistaSettings::default()
     };
     let admm = AdmmSettings {
         eps_abs: 1e-10,
         eps_rel: 1e-10,
         max_iter: 20000,
+        time_limit,
         ..AdmmSettings::default()
     };
-    let (dual, active) = (DualSettings::default(), ActiveSetSettings::default());
+    let dual = DualSettings {
+        time_limit,
+        ..DualSettings::default()
+    };
+    let active = ActiveSetSettings::default();
     let e = |e| CliError::Input(format!("the limits admit no motion: {e}"));
     let w = p.weights;
     let twenty = h == UnicycleDual20::HORIZON && set.rows_per_stage == UnicycleDual20::INPUT_ROWS;

@@ -90,6 +90,7 @@ fn planning_error(e: RouteError) -> CliError {
     match e {
         RouteError::Plan { .. }
         | RouteError::TooFewPoses { .. }
+        | RouteError::TooLong { .. }
         | RouteError::Map(_)
         | RouteError::Setting(_) => CliError::Input(format!("planning: {e}")),
         _ => CliError::Internal(e.to_string()),
@@ -163,6 +164,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
     super::output::prepare_dir(&a.out, "--out")?;
     let plan =
         plan_route(&scenario.map, &scenario.poses, &settings.route).map_err(planning_error)?;
+    super::budget::check_runs(
+        &format!("--scenario {}", a.scenario),
+        7 + loads.len(),
+        plan.mpc_reference.duration(),
+    )?;
     let progress = super::progress_bar(7 + loads.len() as u64, "kinematic runs");
     let mut kept_runs = Vec::new();
     let mut groups = Vec::new();

@@ -175,6 +175,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
             }
         }
     }
+    super::budget::check_runs(
+        &format!("--scenario {}", a.scenario),
+        cases.len(),
+        plan.mpc_reference.duration(),
+    )?;
     tracing::info!(runs = cases.len(), "sweep planned");
     let bar = super::progress_bar(cases.len() as u64, "hierarchy runs");
     let run_one = |&(m, f, seed): &(f64, f64, u64)| -> Result<Run, CliError> {
@@ -193,8 +198,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
             }
             None => {}
         }
-        let report = run_hierarchy_with(&plan, &hs)
+        let mut report = run_hierarchy_with(&plan, &hs)
             .map_err(|e| CliError::Internal(format!("payload {m} kg, f {f}, seed {seed}: {e}")))?;
+        // Only the report's figures are kept: memory stays flat in the number of runs (the
+        // log of one run on a long route is tens of MB).
+        report.log = Vec::new();
         tracing::debug!(m, f, seed, e_max = report.position.max, "run done");
         bar.inc(1);
         Ok(Run {

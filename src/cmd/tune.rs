@@ -92,6 +92,15 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .plan()
         .map_err(|e| CliError::Input(format!("--scenario {}: planning: {e}", a.scenario)))?;
     let settings = TuningSettings::default();
+    let evaluations: usize = Baseline::ALL
+        .iter()
+        .map(|&b| settings.max_evaluations(b))
+        .sum();
+    super::budget::check_tuning(
+        &format!("--scenario {}", a.scenario),
+        evaluations,
+        plan.mpc_reference.duration(),
+    )?;
     let spinner = super::spinner("tuning mpc_pid");
     let mut results = Vec::new();
     let mut out = serde_json::Map::new();

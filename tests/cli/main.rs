@@ -8,6 +8,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 mod all;
+mod budget;
 mod dynamics;
 mod engine;
 mod hostile_solvers;

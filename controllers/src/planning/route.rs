@@ -26,7 +26,7 @@ use super::velocity::{self, Trajectory, VelocityError, VelocitySettings};
 use super::warehouse::{self, PAPER_INFLATION_M};
 use crate::geometry::{wrap_angle, Pose};
 use agv_runtime::limits::KinematicLimits;
-use agv_runtime::setting::{non_negative, BadSetting};
+use agv_runtime::setting::{non_negative, positive, BadSetting};
 
 /// Settings of [`plan_route`]: the planners and the limits they plan for.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,7 +42,15 @@ pub struct RouteSettings {
     pub smoothing: SmoothingSettings,
     /// Velocity planner. Default [`VelocitySettings::default`].
     pub velocity: VelocitySettings,
+    /// The longest route planned (m, the A* legs together): a longer one is refused
+    /// ([`RouteError::TooLong`]) before it is smoothed, so planning time stays bounded (the
+    /// smoothing's work grows with the length). Default [`MAX_ROUTE_LENGTH_M`].
+    pub max_length_m: f64,
 }
+
+/// The default cap on a route's length (m): 2 km, an hour and a half of driving at the
+/// paper's 0.4 m/s, about 1.5 s of smoothing on this project's 2-core machine.
+pub const MAX_ROUTE_LENGTH_M: f64 = 2000.0;
 
 impl Default for RouteSettings {
     /// The paper's planners on the built-in map's resolution.
@@ -53,6 +61,7 @@ impl Default for RouteSettings {
             footprint_radius_m: 0.3 + 0.5 * warehouse::RESOLUTION_M * std::f64::consts::SQRT_2,
             smoothing: SmoothingSettings::default(),
             velocity: VelocitySettings::default(),
+            max_length_m: MAX_ROUTE_LENGTH_M,
         }
     }
 }
@@ -67,7 +76,8 @@ impl RouteSettings {
         non_negative("inflation_m", self.inflation_m)?;
         non_negative("footprint_radius_m", self.footprint_radius_m)?;
         self.smoothing.validate()?;
-        self.velocity.validate()
+        self.velocity.validate()?;
+        positive("max_length_m", self.max_length_m)
     }
 }
 
@@ -94,6 +104,14 @@ pub enum RouteError {
     /// Velocity planning.
     #[error("velocity planning: {0}")]
     Velocity(#[from] VelocityError),
+    /// The A* legs together are longer than [`RouteSettings::max_length_m`].
+    #[error("the route is at least {length_m:.0} m long (its A* legs): at most max_length_m = {max_m:.0} m is planned")]
+    TooLong {
+        /// The A* legs' length (m).
+        length_m: f64,
+        /// The cap (m).
+        max_m: f64,
+    },
     /// Fewer than two poses: a route needs a start and at least one goal.
     #[error("a scenario needs at least 2 poses (a start and a goal), found {found}")]
     TooFewPoses {
@@ -251,9 +269,26 @@ pub fn plan_route(
     let mut all_poses = Vec::new();
     let mut smoothed = Vec::new();
     let mut status = SmoothStatus::Smoothed;
+    // Every leg's A* first: the route's length is known before any smoothing starts.
+    let mut paths = Vec::with_capacity(poses.len() - 1);
+    let mut length_m = 0.0;
     for (k, leg) in poses.windows(2).enumerate() {
         let path = astar::plan(&grid, leg[0], leg[1])
             .map_err(|source| RouteError::Plan { leg: k, source })?;
+        length_m += path
+            .points
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum::<f64>();
+        if length_m > settings.max_length_m {
+            return Err(RouteError::TooLong {
+                length_m,
+                max_m: settings.max_length_m,
+            });
+        }
+        paths.push(path);
+    }
+    for (leg, path) in poses.windows(2).zip(paths) {
         let states = if path.points.len() >= 2 {
             let mut s = smooth_on_map(&path.points, &grid, &settings.smoothing)?;
             let mut how = LegSmoothing::Corridors(s.status);

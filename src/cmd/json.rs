@@ -171,11 +171,39 @@ pub fn weight_key<const N: usize>(
     Ok(m)
 }
 
+/// `v` as JSON text, cut after 40 characters (never inside one: the text may be any UTF-8).
 fn short(v: &Value) -> String {
+    const MAX_CHARS: usize = 40;
     let s = v.to_string();
-    if s.len() > 40 {
-        format!("{}...", &s[..40])
-    } else {
-        s
+    match s.char_indices().nth(MAX_CHARS) {
+        Some((cut, _)) => format!("{}...", &s[..cut]),
+        None => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_text_is_cut_between_characters() {
+        // 40 two-byte characters in quotes: byte 40 falls inside the 20th.
+        let v = Value::String("\u{e9}".repeat(40));
+        let s = short(&v);
+        assert_eq!(s, format!("\"{}...", "\u{e9}".repeat(39)));
+        let v = Value::String("\u{1f600}".repeat(50));
+        assert!(short(&v).ends_with("\u{1f600}..."));
+        assert_eq!(short(&Value::from(1.5)), "1.5");
+    }
+
+    #[test]
+    fn a_non_ascii_string_where_numbers_are_expected_names_the_key() {
+        let o = parse_object(&format!("{{\"q\": \"{}\"}}", "\u{e9}".repeat(40))).unwrap();
+        let e = vec_key(&o, "q", None).unwrap_err().to_string();
+        assert!(e.contains("key `q`"), "{e}");
+        let e = weight_key::<3>(&o, "q", [[0.0; 3]; 3])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("key `q`"), "{e}");
     }
 }

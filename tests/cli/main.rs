@@ -10,6 +10,7 @@ use std::process::Command;
 mod all;
 mod dynamics;
 mod engine;
+mod inputs;
 mod interrupt;
 mod planning;
 mod scenarios;

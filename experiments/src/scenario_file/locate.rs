@@ -95,7 +95,12 @@ fn classify(text: &str, e: &toml::de::Error) -> ScenarioFileError {
     let msg = e.message().trim().to_string();
     let span = e.span();
     let at = span.as_ref().map_or(0, |s| s.start).min(text.len());
-    let line = text[..at].bytes().filter(|&b| b == b'\n').count() + 1;
+    // Bytes, not `&text[..at]`: a span is not promised to fall between characters.
+    let line = text.as_bytes()[..at]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1;
     let Ok(doc) = DeTable::parse(text) else {
         return ScenarioFileError::Syntax { line, message: msg };
     };

@@ -57,3 +57,119 @@ fn non_ascii_text_where_a_number_is_expected_names_the_key() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Runs `agv args` with a deadline: a run that blocks (a FIFO opened for reading waits for a
+/// writer) is killed and reported instead of hanging the test.
+fn agv_within(args: &[&std::ffi::OsStr], secs: u64) -> (i32, String) {
+    use std::process::Stdio;
+    let mut child = super::agv_command()
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run agv");
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+            return (status.code().unwrap_or(-1), err);
+        }
+        if t0.elapsed().as_secs() >= secs {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("agv {args:?} still running after {secs} s (blocked)");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
+fn os(s: &str) -> &std::ffi::OsStr {
+    std::ffi::OsStr::new(s)
+}
+
+/// `mkfifo path`; false where there is no `mkfifo`.
+fn mkfifo(path: &Path) -> bool {
+    std::process::Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// A 2 m x 2 m free map (0.1 m cells): `dir/free.yaml` beside `dir/free.pgm`.
+fn free_map(dir: &Path, yaml_prefix: &str) -> PathBuf {
+    let n = 20usize;
+    let mut pgm = format!("P5\n{n} {n}\n255\n").into_bytes();
+    pgm.extend(std::iter::repeat_n(254u8, n * n));
+    std::fs::write(dir.join("free.pgm"), pgm).unwrap();
+    let yaml = dir.join("free.yaml");
+    std::fs::write(
+        &yaml,
+        format!("{yaml_prefix}image: free.pgm\nresolution: 0.1\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"),
+    )
+    .unwrap();
+    yaml
+}
+
+/// Item 4: a FIFO named as a map, a map image, a scenario, a QP or NMPC problem or a path
+/// blocked in `open()` until killed. Refused before it is opened, naming the path.
+#[test]
+fn a_fifo_for_any_input_file_is_refused_naming_it() {
+    let d = tmp("fifo");
+    let fifo = d.join("pipe");
+    if !mkfifo(&fifo) {
+        eprintln!("SKIP a_fifo_for_any_input_file_is_refused_naming_it: no mkfifo");
+        return;
+    }
+    let toml = d.join("pipe.toml");
+    std::os::unix::fs::symlink(&fifo, &toml).unwrap();
+    free_map(&d, "");
+    let yaml = std::fs::read_to_string(d.join("free.yaml")).unwrap();
+    let image_fifo = write(&d, "fifo_image.yaml", &yaml.replace("free.pgm", "pipe"));
+    let out = d.join("out");
+    let (f, t, o) = (fifo.as_os_str(), toml.as_os_str(), out.as_os_str());
+    let pose = |s| os(s);
+    for args in [
+        vec![os("qp"), os("--problem"), f],
+        vec![os("nmpc"), os("--problem"), f],
+        vec![os("smooth"), os("--path"), f, os("--out"), o],
+        vec![
+            os("plan"),
+            os("--map"),
+            f,
+            os("--start"),
+            pose("0.5,0.5,0"),
+            os("--goal"),
+            pose("1.5,1.5,0"),
+            os("--out"),
+            o,
+        ],
+        vec![
+            os("plan"),
+            os("--map"),
+            os(&image_fifo),
+            os("--start"),
+            pose("0.5,0.5,0"),
+            os("--goal"),
+            pose("1.5,1.5,0"),
+            os("--out"),
+            o,
+        ],
+        vec![os("simulate"), os("--scenario"), t, os("--out"), o],
+        vec![os("faults"), os("--scenario"), t, os("--out"), o],
+    ] {
+        let (code, err) = agv_within(&args, 20);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("pipe"),
+            "{args:?} does not name the file: {err}"
+        );
+        assert!(err.contains("not a regular file"), "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+fn file_type(p: &Path) -> std::fs::FileType {
+    std::fs::symlink_metadata(p).unwrap().file_type()
+}

@@ -3,6 +3,11 @@
 //! * Every file is written under a temporary name beside its final one (`.NAME.partial-PID`,
 //!   keeping the extension) and renamed when complete ([`write_atomic`], [`Partial`]); a write
 //!   that fails removes the temporary file and names the path.
+//! * Only a new name or a regular file is renamed onto ([`Delivery`]): a character device
+//!   (links followed: `/dev/null`, a terminal, a link to either) is written through in place
+//!   and stays what it is; anything else that is there (a FIFO, whose opening for writing
+//!   would wait for a reader, a socket, a block device, a directory) is refused, naming the
+//!   path, before it is written. A link to a regular file is replaced, as a rename does.
 //! * The output folder is checked to be a writable directory before any work
 //!   ([`prepare_dir`]).
 //! * SIGINT and SIGTERM ([`install_signal_handlers`]) remove the temporary files in flight and
@@ -28,18 +33,102 @@ pub fn io_error(path: &Path, e: &std::io::Error) -> CliError {
     CliError::Input(format!("cannot write {}: {e}", path.display()))
 }
 
+/// How a finished file reaches its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Delivery {
+    /// Written under a temporary name and renamed when complete: the name is new or a regular
+    /// file (or a link, which is replaced).
+    Rename,
+    /// Written through, in place: a character device (`/dev/null`, a terminal, or a link to
+    /// one), which a rename would replace by a regular file.
+    Through,
+}
+
+/// How `dest` is to be written: [`Delivery::Rename`] for a new name or a regular file,
+/// [`Delivery::Through`] for a character device (links followed).
+///
+/// # Errors
+/// [`CliError::Input`] naming the path when something else is there: a FIFO (opening it to
+/// write would wait for a reader), a socket, a block device or a directory.
+pub fn delivery(dest: &Path) -> Result<Delivery, CliError> {
+    // `metadata` follows links and opens nothing. A name it cannot look at (missing, a
+    // dangling link, no permission) is a new file: creating it says what is wrong.
+    let Ok(meta) = std::fs::metadata(dest) else {
+        return Ok(Delivery::Rename);
+    };
+    let ft = meta.file_type();
+    if ft.is_file() {
+        return Ok(Delivery::Rename);
+    }
+    if is_char_device(ft) {
+        return Ok(Delivery::Through);
+    }
+    Err(CliError::Input(format!(
+        "cannot write {}: it is {}, not a regular file (only a new name, a regular file or a character device is written)",
+        dest.display(),
+        kind(ft)
+    )))
+}
+
+#[cfg(unix)]
+fn is_char_device(ft: std::fs::FileType) -> bool {
+    std::os::unix::fs::FileTypeExt::is_char_device(&ft)
+}
+
+#[cfg(not(unix))]
+fn is_char_device(_: std::fs::FileType) -> bool {
+    false
+}
+
+/// What a file type that is neither a regular file nor a character device is.
+fn kind(ft: std::fs::FileType) -> &'static str {
+    if ft.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if ft.is_socket() {
+            return "a socket";
+        }
+        if ft.is_block_device() {
+            return "a block device";
+        }
+    }
+    "neither a file nor a character device"
+}
+
 /// A file being written under a temporary name: [`Partial::commit`] renames it to its final
-/// name; dropped before that, it is removed.
+/// name; dropped before that, it is removed. A character device is written through instead
+/// ([`Delivery::Through`]): [`Partial::path`] is the device itself, and nothing is renamed or
+/// removed.
 pub struct Partial {
     tmp: PathBuf,
     dest: PathBuf,
     done: bool,
+    through: bool,
 }
 
 impl Partial {
     /// Starts writing `dest`: registers its temporary path (which [`Partial::path`] gives;
     /// the caller creates the file there).
-    pub fn new(dest: &Path) -> Self {
+    ///
+    /// # Errors
+    /// As [`delivery`]: [`CliError::Input`] naming `dest` when it is neither a new name, a
+    /// regular file nor a character device.
+    pub fn new(dest: &Path) -> Result<Self, CliError> {
+        if delivery(dest)? == Delivery::Through {
+            // Not registered: the signal handler must not remove a device node or its link.
+            return Ok(Self {
+                tmp: dest.to_path_buf(),
+                dest: dest.to_path_buf(),
+                done: false,
+                through: true,
+            });
+        }
         let name = dest
             .file_name()
             .map_or_else(|| "out".into(), |n| n.to_string_lossy().into_owned());
@@ -49,11 +138,12 @@ impl Partial {
             .unwrap_or_default();
         let tmp = dest.with_file_name(format!(".{name}.partial-{}{ext}", std::process::id()));
         in_flight().push(tmp.clone());
-        Self {
+        Ok(Self {
             tmp,
             dest: dest.to_path_buf(),
             done: false,
-        }
+            through: false,
+        })
     }
 
     /// Where to write.
@@ -67,6 +157,10 @@ impl Partial {
     /// [`CliError::Input`] naming the path when the rename fails (the temporary file is
     /// removed).
     pub fn commit(mut self) -> Result<(), CliError> {
+        if self.through {
+            self.done = true;
+            return Ok(());
+        }
         // Under the lock, so that a signal either sees the temporary file (and removes it)
         // or sees it already renamed.
         let mut list = in_flight();
@@ -83,23 +177,25 @@ impl Partial {
 
 impl Drop for Partial {
     fn drop(&mut self) {
-        if !self.done {
+        if !self.done && !self.through {
             let _ = std::fs::remove_file(&self.tmp);
             in_flight().retain(|p| p != &self.tmp);
         }
     }
 }
 
-/// Writes `path` through `f` (buffered), under a temporary name renamed when complete.
+/// Writes `path` through `f` (buffered), under a temporary name renamed when complete (a
+/// character device: written through, [`Delivery`]).
 ///
 /// # Errors
-/// [`CliError::Input`] naming the path when it cannot be created, written or renamed; no
-/// file is left at `path` or beside it.
+/// [`CliError::Input`] naming the path when it cannot be created, written or renamed, or
+/// when it is neither a new name, a regular file nor a character device; no file is left at
+/// `path` or beside it.
 pub fn write_atomic(
     path: &Path,
     f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<(), CliError> {
-    let part = Partial::new(path);
+    let part = Partial::new(path)?;
     let written = std::fs::File::create(part.path()).and_then(|file| {
         let mut w = std::io::BufWriter::new(file);
         f(&mut w)?;
@@ -119,7 +215,7 @@ pub fn prepare_dir(dir: &Path, flag: &str) -> Result<(), CliError> {
         return Err(bad(&"exists and is not a directory"));
     }
     std::fs::create_dir_all(dir).map_err(|e| bad(&e))?;
-    let probe = Partial::new(&dir.join(".agv-write-check"));
+    let probe = Partial::new(&dir.join(".agv-write-check"))?;
     std::fs::File::create(probe.path())
         .and_then(|mut f| f.write_all(b"ok"))
         .map_err(|e| bad(&format!("not writable: {e}")))?;
@@ -127,16 +223,21 @@ pub fn prepare_dir(dir: &Path, flag: &str) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Checks that the parent folder of an output file is a writable directory.
+/// Checks that the parent folder of an output file is a writable directory and that the file
+/// can be written ([`delivery`]).
 ///
 /// # Errors
-/// As [`prepare_dir`], for the parent of `file`.
+/// As [`prepare_dir`], for the parent of `file`, and as [`delivery`], naming `flag`.
 pub fn prepare_parent(file: &Path, flag: &str) -> Result<(), CliError> {
     if file.is_dir() {
         return Err(CliError::Input(format!(
             "{flag} {}: is a directory, expected a file name",
             file.display()
         )));
+    }
+    // A device is written through: its folder (`/dev`) is not written to.
+    if delivery(file).map_err(|e| CliError::Input(format!("{flag}: {e}")))? == Delivery::Through {
+        return Ok(());
     }
     match file.parent() {
         Some(p) if !p.as_os_str().is_empty() => prepare_dir(p, flag),
@@ -218,4 +319,43 @@ pub fn install_signal_handlers() -> Result<(), CliError> {
         })
         .map_err(|e| CliError::Internal(format!("starting the signal thread: {e}")))?;
     Ok(())
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_new_names_and_regular_files_are_renamed_onto() {
+        let dir = std::env::temp_dir().join(format!("agv-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("f.csv");
+        assert_eq!(delivery(&file).unwrap(), Delivery::Rename);
+        std::fs::write(&file, "x").unwrap();
+        assert_eq!(delivery(&file).unwrap(), Delivery::Rename);
+        let e = delivery(&dir).unwrap_err().to_string();
+        assert!(e.contains("a directory, not a regular file"), "{e}");
+        if Path::new("/dev/null").exists() {
+            assert_eq!(delivery(Path::new("/dev/null")).unwrap(), Delivery::Through);
+            let link = dir.join("null.csv");
+            std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+            assert_eq!(delivery(&link).unwrap(), Delivery::Through);
+            write_atomic(&link, |w| w.write_all(b"discarded")).unwrap();
+            assert!(std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+        }
+        let fifo = dir.join("pipe.csv");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        if made {
+            let e = write_atomic(&fifo, |w| w.write_all(b"x")).unwrap_err();
+            assert!(e.to_string().contains("a FIFO (named pipe)"), "{e}");
+            assert!(e.to_string().contains("pipe.csv"), "{e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

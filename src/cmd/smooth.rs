@@ -121,6 +121,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
             KinematicLimits::default().v_max
         )));
     }
+    super::output::prepare_parent(&a.out, "--out")?;
     let path = read_path(&a.path)?;
     let settings = SmoothingSettings {
         v_c: a.vc,

@@ -38,8 +38,9 @@ pub const FONT_FAMILY: &str = "sans-serif";
 macro_rules! render {
     ($dir:expr, $stem:expr, $size:expr, $f:path $(, $arg:expr)* $(,)?) => {{
         $crate::report::plot::register_font();
-        // Each file under a temporary name, renamed when complete (never half-written).
-        let svg = $crate::cmd::output::Partial::new(&$dir.join(format!("{}.svg", $stem)));
+        // Each file under a temporary name, renamed when complete (never half-written); a
+        // character device written through.
+        let svg = $crate::cmd::output::Partial::new(&$dir.join(format!("{}.svg", $stem)))?;
         {
             let root = plotters::prelude::SVGBackend::new(svg.path(), $size).into_drawing_area();
             root.fill(&plotters::prelude::WHITE)?;
@@ -47,7 +48,7 @@ macro_rules! render {
             root.present()?;
         }
         svg.commit()?;
-        let png = $crate::cmd::output::Partial::new(&$dir.join(format!("{}.png", $stem)));
+        let png = $crate::cmd::output::Partial::new(&$dir.join(format!("{}.png", $stem)))?;
         {
             let root = plotters::prelude::BitMapBackend::new(png.path(), $size).into_drawing_area();
             root.fill(&plotters::prelude::WHITE)?;

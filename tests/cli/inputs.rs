@@ -173,3 +173,103 @@ fn a_fifo_for_any_input_file_is_refused_naming_it() {
 fn file_type(p: &Path) -> std::fs::FileType {
     std::fs::symlink_metadata(p).unwrap().file_type()
 }
+
+/// Item 7: a device node (or a link to one) where an output file goes was replaced by a
+/// regular file. A character device is written through (the node stays), anything else that
+/// is not a regular file (a FIFO, a socket, a directory) is refused naming the path.
+#[test]
+fn output_files_that_are_devices_are_written_through_or_refused() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = tmp("devout");
+    let path = write(&d, "path.csv", "x,y\n0,0\n0.5,0\n1,0.1\n1.5,0.1\n");
+    // `--out FILE` a link to /dev/null: written through, the link stays a link.
+    let link = d.join("null.csv");
+    std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+    let (code, _, err) = agv(&["smooth", "--path", &path, "--out", link.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(file_type(&link).is_symlink(), "the link was replaced");
+    assert!(file_type(Path::new("/dev/null")).is_char_device());
+    // A copy of /dev/null made with mknod inside an output directory (root only).
+    let plan = d.join("plan");
+    std::fs::create_dir_all(&plan).unwrap();
+    let node = plan.join("original.csv");
+    let made = std::process::Command::new("mknod")
+        .arg(&node)
+        .args(["c", "1", "3"])
+        .status()
+        .is_ok_and(|s| s.success());
+    // A link to the program's own standard output (a pipe here: refused, never replaced).
+    let own = plan.join("trajectory.csv");
+    std::os::unix::fs::symlink("/proc/self/fd/1", &own).unwrap();
+    let args = [
+        "plan",
+        "--map",
+        "builtin",
+        "--start",
+        "1,1,0",
+        "--goal",
+        "3,1,0",
+        "--out",
+        plan.to_str().unwrap(),
+    ];
+    let (code, _, err) = agv(&args);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("trajectory.csv") && err.contains("not a regular file"),
+        "{err}"
+    );
+    assert!(file_type(&own).is_symlink(), "the link was replaced");
+    if made {
+        assert!(
+            file_type(&node).is_char_device(),
+            "the device node was replaced"
+        );
+    }
+    // Without the link the plan is written, through the device node.
+    std::fs::remove_file(&own).unwrap();
+    let (code, _, err) = agv(&args);
+    assert_eq!(code, 0, "{err}");
+    if made {
+        assert!(
+            file_type(&node).is_char_device(),
+            "the device node was replaced"
+        );
+    }
+    assert!(file_type(&own).is_file());
+    // A FIFO where an output goes: refused at once (opening it to write would block).
+    let fifo = d.join("fifo.csv");
+    if mkfifo(&fifo) {
+        let (code, err) = agv_within(
+            &[
+                os("smooth"),
+                os("--path"),
+                os(&path),
+                os("--out"),
+                fifo.as_os_str(),
+            ],
+            20,
+        );
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains("fifo.csv") && err.contains("not a regular file"),
+            "{err}"
+        );
+        assert!(file_type(&fifo).is_fifo(), "the FIFO was replaced");
+    }
+    // `--out DIR` a device: not a directory.
+    refused(
+        &[
+            "plan",
+            "--map",
+            "builtin",
+            "--start",
+            "1,1,0",
+            "--goal",
+            "3,1,0",
+            "--out",
+            "/dev/null",
+        ],
+        &["--out /dev/null", "not a directory"],
+    );
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -163,6 +163,20 @@ pub fn plan_poses(grid: &InflatedGrid, poses: &[Pose], vc: f64) -> Result<Planne
     })
 }
 
+/// `original.csv` of `agv plan`: `x,y` and one line a point, a point that repeats the one
+/// before it written once (each leg's A* path starts where the one before ends, at the
+/// waypoint; `agv smooth --path` reads the file).
+pub fn original_csv(points: &[[f64; 2]]) -> String {
+    let mut csv = String::from("x,y\n");
+    for (i, q) in points.iter().enumerate() {
+        if i > 0 && points[i - 1] == *q {
+            continue;
+        }
+        csv.push_str(&format!("{},{}\n", q[0], q[1]));
+    }
+    csv
+}
+
 /// Runs `agv plan`.
 ///
 /// # Errors
@@ -200,10 +214,7 @@ pub fn run(a: Args) -> Result<(), CliError> {
         smoothing_ms = p.smoothing_time_ms,
         "planned"
     );
-    let mut orig = String::from("x,y\n");
-    for q in &p.original {
-        orig.push_str(&format!("{},{}\n", q[0], q[1]));
-    }
+    let orig = original_csv(&p.original);
     super::write_file(&a.out, "original.csv", |w| {
         std::io::Write::write_all(w, orig.as_bytes())
     })?;

@@ -4,7 +4,7 @@ use super::output::say;
 use super::plan::load_map;
 use super::CliError;
 use agv_controllers::planning::smoothing::{
-    max_deviation, smooth_free, smooth_on_map, SmoothingSettings,
+    max_deviation, smooth_free, smooth_on_map, SmoothingSettings, COINCIDENT_M,
 };
 use agv_controllers::planning::velocity::{self, VelocitySettings};
 use agv_runtime::limits::KinematicLimits;
@@ -43,7 +43,8 @@ pub const MAX_WAYPOINTS: usize = 1_000_000;
 /// Most bytes of a path file (64 bytes a line for [`MAX_WAYPOINTS`] lines).
 pub const MAX_PATH_BYTES: u64 = 64 * MAX_WAYPOINTS as u64;
 
-/// Reads `x,y` lines; a first line that does not parse is taken as a header.
+/// Reads `x,y` lines; a first line that does not parse is taken as a header, and a point
+/// repeating the one before it (within [`COINCIDENT_M`]) is dropped.
 ///
 /// # Errors
 /// [`CliError::Input`] naming the line.
@@ -54,7 +55,8 @@ pub fn read_path(path: &Path) -> Result<Vec<[f64; 2]>, CliError> {
 }
 
 /// Parses a path file's text (what [`read_path`] does after reading it); `name` names the file
-/// in errors.
+/// in errors. Repeated consecutive points are dropped: a path that stands still for a moment
+/// (as `agv plan`'s `original.csv` did at each waypoint) is the same path.
 ///
 /// # Errors
 /// [`CliError::Input`] naming the line.
@@ -87,7 +89,13 @@ pub fn parse_path(text: &str, name: &str) -> Result<Vec<[f64; 2]>, CliError> {
                         i + 1
                     )));
                 }
-                out.push([v[0], v[1]]);
+                let p = [v[0], v[1]];
+                let repeats = out
+                    .last()
+                    .is_some_and(|q: &[f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) <= COINCIDENT_M);
+                if !repeats {
+                    out.push(p);
+                }
             }
             _ if i == 0 => continue,
             _ => {
@@ -186,4 +194,18 @@ pub fn run(a: Args) -> Result<(), CliError> {
     }
     say!("{}", super::output::json_text(&out)?)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn repeated_points_are_dropped() {
+        let p = parse_path("x,y\n0,0\n1,0\n1,0\n1,0\n2,1\n2,1\n", "t.csv").unwrap();
+        assert_eq!(p, vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]]);
+        // One point however often repeated is not a path.
+        let e = parse_path("0,0\n0,0\n0,0\n", "t.csv").unwrap_err();
+        assert!(e.to_string().contains("at least 2 waypoints"), "{e}");
+    }
 }

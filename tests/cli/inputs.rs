@@ -273,3 +273,62 @@ fn output_files_that_are_devices_are_written_through_or_refused() {
     );
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Item 8: `agv plan` wrote each waypoint twice (the end of one leg and the start of the
+/// next), and `agv smooth --path` refused that file ("waypoints 322 and 323 coincide").
+#[test]
+fn smooth_takes_the_path_plan_writes() {
+    let d = tmp("own");
+    let plan = d.join("p");
+    let (code, _, err) = agv(&[
+        "plan",
+        "--map",
+        "builtin",
+        "--start",
+        "1,1,0",
+        "--waypoint",
+        "17,5.8,0",
+        "--goal",
+        "1,10.8,1.57",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let original = plan.join("original.csv");
+    let text = std::fs::read_to_string(&original).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    for (i, w) in lines.windows(2).enumerate() {
+        assert_ne!(
+            w[0],
+            w[1],
+            "original.csv lines {} and {} repeat",
+            i + 1,
+            i + 2
+        );
+    }
+    let out = d.join("smoothed.csv");
+    let (code, _, err) = agv(&[
+        "smooth",
+        "--path",
+        original.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // A path with a point repeated (as files written before the fix hold) is read too.
+    let repeated = write(
+        &d,
+        "repeated.csv",
+        "x,y\n0,0\n0.5,0\n0.5,0\n1,0.1\n1,0.1\n1.5,0.1\n",
+    );
+    let (code, out, err) = agv(&[
+        "smooth",
+        "--path",
+        &repeated,
+        "--out",
+        d.join("r.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("\"waypoints\": 4"), "{out}");
+    std::fs::remove_dir_all(&d).ok();
+}

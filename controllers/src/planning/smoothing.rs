@@ -69,13 +69,18 @@ impl Default for SmoothingSettings {
     }
 }
 
+/// Distance (m) within which two consecutive waypoints coincide
+/// ([`SmoothingError::DuplicateWaypoint`]): a reader that drops repeated points drops those.
+pub const COINCIDENT_M: f64 = 1e-12;
+
 /// Why smoothing could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum SmoothingError {
     /// Fewer than two waypoints, or a non-finite one.
     #[error("the path needs at least 2 finite waypoints ({0})")]
     BadPath(String),
-    /// Two consecutive waypoints coincide: `dt_k = 0` would make the reference timing singular.
+    /// Two consecutive waypoints coincide (within [`COINCIDENT_M`]): `dt_k = 0` would make the
+    /// reference timing singular.
     #[error("waypoints {0} and {1} coincide")]
     DuplicateWaypoint(usize, usize),
     /// A setting is out of range.
@@ -158,7 +163,7 @@ pub fn path_reference(
     for k in 0..n - 1 {
         let (dx, dy) = (path[k + 1][0] - path[k][0], path[k + 1][1] - path[k][1]);
         let d = dx.hypot(dy);
-        if d <= 1e-12 {
+        if d <= COINCIDENT_M {
             return Err(SmoothingError::DuplicateWaypoint(k, k + 1));
         }
         th.push(dy.atan2(dx));

@@ -61,6 +61,9 @@ pub fn read_path(path: &Path) -> Result<Vec<[f64; 2]>, CliError> {
 /// # Errors
 /// [`CliError::Input`] naming the line.
 pub fn parse_path(text: &str, name: &str) -> Result<Vec<[f64; 2]>, CliError> {
+    // A byte-order mark is not part of the first line: without a header, that line would be
+    // taken for one and its point lost.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         if out.len() == MAX_WAYPOINTS {
@@ -201,9 +204,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn repeated_points_are_dropped() {
+    fn repeated_points_and_a_byte_order_mark_are_dropped() {
         let p = parse_path("x,y\n0,0\n1,0\n1,0\n1,0\n2,1\n2,1\n", "t.csv").unwrap();
         assert_eq!(p, vec![[0.0, 0.0], [1.0, 0.0], [2.0, 1.0]]);
+        let bom = parse_path("\u{feff}0,0\n1,0\n", "t.csv").unwrap();
+        assert_eq!(bom, vec![[0.0, 0.0], [1.0, 0.0]]);
         // One point however often repeated is not a path.
         let e = parse_path("0,0\n0,0\n0,0\n", "t.csv").unwrap_err();
         assert!(e.to_string().contains("at least 2 waypoints"), "{e}");

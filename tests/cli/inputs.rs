@@ -332,3 +332,25 @@ fn smooth_takes_the_path_plan_writes() {
     assert!(out.contains("\"waypoints\": 4"), "{out}");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Item 9: a map YAML starting with a UTF-8 byte-order mark "lacks the required key `image`".
+#[test]
+fn a_map_yaml_with_a_byte_order_mark_is_read() {
+    let d = tmp("bom");
+    let yaml = free_map(&d, "\u{feff}");
+    let (code, _, err) = agv(&[
+        "plan",
+        "--map",
+        yaml.to_str().unwrap(),
+        "--start",
+        "0.5,0.5,0",
+        "--goal",
+        "1.5,1.5,0",
+        "--radius",
+        "0.1",
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}

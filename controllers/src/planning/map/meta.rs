@@ -80,6 +80,9 @@ impl MapMetadata {
     /// [`MapError::InvalidValue`], [`MapError::UnknownMode`], [`MapError::EmptyImagePath`], and
     /// those of [`MapMetadata::validate`].
     pub fn parse(yaml: &str, base_dir: &Path) -> Result<Self, MapError> {
+        // A byte-order mark opens the stream (YAML 1.2, 5.2), it is not part of the first key:
+        // the YAML parser keeps it, and `image` would be missing.
+        let yaml = yaml.strip_prefix('\u{feff}').unwrap_or(yaml);
         refuse_aliases(yaml)?;
         let docs = YamlLoader::load_from_str(yaml).map_err(|e| MapError::Yaml {
             message: e.to_string(),
@@ -281,6 +284,16 @@ mod tests {
         assert_eq!(m.image, PathBuf::from("/abs/x.png"));
         let m = parse(&format!("{GOOD}mode: scale\n")).unwrap();
         assert_eq!(m.mode, MapMode::Scale);
+    }
+
+    #[test]
+    fn a_byte_order_mark_opens_the_stream() {
+        assert_eq!(
+            parse(&format!("\u{feff}{GOOD}")).unwrap(),
+            parse(GOOD).unwrap()
+        );
+        // Only at the start: inside a value it is the value's.
+        assert!(parse(&format!("\u{feff}\u{feff}{GOOD}")).is_err());
     }
 
     #[test]

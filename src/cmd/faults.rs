@@ -36,7 +36,7 @@ mpc_iteration_cap (for, iterations); mpc_failure (ticks); obstacle (m ahead, siz
 pub struct Args {
     /// Scenario: `paper`, `tuning` (the baselines' tuning task) or a TOML scenario file (its
     /// load is replaced by the campaign's).
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", value_parser = super::ScenarioArg::value_parser())]
     pub scenario: super::ScenarioArg,
     /// Noise seeds per fault and load (seeds 1..=N), 1 ..= 100; at most 600 runs in all
     /// (the campaign's 20 faults: `--seeds` up to 10).

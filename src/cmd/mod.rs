@@ -57,7 +57,8 @@ pub fn write_file(
 
 /// What a `--scenario` argument names: `paper` (the paper's task on the built-in map),
 /// `tuning` (the baselines' tuning task, `scenarios/tuning.toml` built in) or a TOML scenario
-/// file. Parsed once, by clap.
+/// file. Parsed once, by clap ([`ScenarioArg::value_parser`]: the argument is taken as a path,
+/// whatever its bytes).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ScenarioArg {
     /// The paper's task on the built-in map.
@@ -68,23 +69,41 @@ pub enum ScenarioArg {
     File(std::path::PathBuf),
 }
 
+impl ScenarioArg {
+    /// Reads an argument: `paper`, `tuning`, a name ending in `.toml` or an existing file.
+    ///
+    /// # Errors
+    /// A message naming the argument when it is none of those.
+    pub fn from_os(name: std::ffi::OsString) -> Result<Self, String> {
+        match name.to_str() {
+            Some("paper") => return Ok(ScenarioArg::Paper),
+            Some("tuning") => return Ok(ScenarioArg::Tuning),
+            _ => {}
+        }
+        let path = std::path::PathBuf::from(name);
+        if path.as_os_str().as_encoded_bytes().ends_with(b".toml") || path.is_file() {
+            Ok(ScenarioArg::File(path))
+        } else {
+            Err(format!(
+                "--scenario {}: unknown (known: paper, tuning, or a .toml scenario file)",
+                path.display()
+            ))
+        }
+    }
+
+    /// The parser of `--scenario`: the argument as an `OsString`, so that a file name that is
+    /// not UTF-8 is a file name.
+    pub fn value_parser() -> impl clap::builder::TypedValueParser<Value = Self> {
+        use clap::builder::TypedValueParser;
+        clap::builder::OsStringValueParser::new().try_map(Self::from_os)
+    }
+}
+
 impl std::str::FromStr for ScenarioArg {
     type Err = String;
 
     fn from_str(name: &str) -> Result<Self, Self::Err> {
-        match name {
-            "paper" => return Ok(ScenarioArg::Paper),
-            "tuning" => return Ok(ScenarioArg::Tuning),
-            _ => {}
-        }
-        let path = std::path::Path::new(name);
-        if name.ends_with(".toml") || path.is_file() {
-            Ok(ScenarioArg::File(path.to_path_buf()))
-        } else {
-            Err(format!(
-                "--scenario {name}: unknown (known: paper, tuning, or a .toml scenario file)"
-            ))
-        }
+        Self::from_os(name.into())
     }
 }
 
@@ -94,6 +113,43 @@ impl std::fmt::Display for ScenarioArg {
             ScenarioArg::Paper => f.write_str("paper"),
             ScenarioArg::Tuning => f.write_str("tuning"),
             ScenarioArg::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+/// What a `--map` argument names: `builtin` (the project's own warehouse map) or a ROS
+/// map_server YAML file, taken as a path whatever its bytes ([`MapArg::value_parser`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum MapArg {
+    /// The built-in warehouse map.
+    Builtin,
+    /// A map YAML file.
+    File(std::path::PathBuf),
+}
+
+impl MapArg {
+    /// Reads an argument: `builtin`, else a path.
+    pub fn from_os(name: std::ffi::OsString) -> Self {
+        if name == "builtin" {
+            MapArg::Builtin
+        } else {
+            MapArg::File(name.into())
+        }
+    }
+
+    /// The parser of `--map`: the argument as an `OsString`, so that a file name that is not
+    /// UTF-8 is a file name.
+    pub fn value_parser() -> impl clap::builder::TypedValueParser<Value = Self> {
+        use clap::builder::TypedValueParser;
+        clap::builder::OsStringValueParser::new().map(Self::from_os)
+    }
+}
+
+impl std::fmt::Display for MapArg {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MapArg::Builtin => f.write_str("builtin"),
+            MapArg::File(p) => write!(f, "{}", p.display()),
         }
     }
 }
@@ -160,4 +216,27 @@ pub fn progress_bar(len: u64, first: &str) -> indicatif::ProgressBar {
     }
     bar.set_message(first.to_string());
     bar
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+    use std::ffi::OsStr;
+    use std::os::unix::ffi::OsStrExt;
+
+    #[test]
+    fn path_arguments_keep_their_bytes() {
+        let latin1 = OsStr::from_bytes(b"caf\xe9.toml").to_os_string();
+        assert_eq!(
+            ScenarioArg::from_os(latin1.clone()),
+            Ok(ScenarioArg::File(latin1.clone().into()))
+        );
+        assert_eq!(ScenarioArg::from_os("paper".into()), Ok(ScenarioArg::Paper));
+        let unknown = OsStr::from_bytes(b"mars\xff").to_os_string();
+        let e = ScenarioArg::from_os(unknown).unwrap_err();
+        assert!(e.contains("--scenario mars"), "{e}");
+        let map = OsStr::from_bytes(b"map-\xe9.yaml").to_os_string();
+        assert_eq!(MapArg::from_os(map.clone()), MapArg::File(map.into()));
+        assert_eq!(MapArg::from_os("builtin".into()), MapArg::Builtin);
+    }
 }

@@ -12,7 +12,7 @@ use agv_controllers::planning::velocity::{self, VelocitySettings};
 use agv_controllers::planning::warehouse;
 use agv_runtime::limits::KinematicLimits;
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Plan a timed trajectory on a ROS map from a start pose through optional waypoints to a goal.
@@ -22,8 +22,8 @@ use std::time::Instant;
 )]
 pub struct Args {
     /// ROS map_server YAML file, or `builtin` for the project's own warehouse map.
-    #[arg(long)]
-    pub map: String,
+    #[arg(long, value_parser = super::MapArg::value_parser())]
+    pub map: super::MapArg,
     /// Start pose `X,Y,THETA` (m, m, rad).
     #[arg(long, allow_hyphen_values = true)]
     pub start: String,
@@ -72,11 +72,13 @@ pub fn parse_pose(name: &str, s: &str) -> Result<Pose, CliError> {
 ///
 /// # Errors
 /// [`CliError::Input`] with the map error.
-pub fn load_map(spec: &str) -> Result<OccupancyGrid, CliError> {
-    if spec == "builtin" {
-        return Ok(warehouse::paper_map());
+pub fn load_map(spec: &super::MapArg) -> Result<OccupancyGrid, CliError> {
+    match spec {
+        super::MapArg::Builtin => Ok(warehouse::paper_map()),
+        super::MapArg::File(path) => {
+            OccupancyGrid::load(path).map_err(|e| CliError::Input(format!("map {spec}: {e}")))
+        }
     }
-    OccupancyGrid::load(Path::new(spec)).map_err(|e| CliError::Input(format!("map {spec}: {e}")))
 }
 
 /// The planned result.

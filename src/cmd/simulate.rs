@@ -62,7 +62,7 @@ pub struct Args {
     /// Scenario: `paper` (Fig. 3 on the built-in warehouse map), `tuning` (the baselines'
     /// tuning task) or a TOML scenario file
     /// (see scenarios/default.toml).
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", value_parser = super::ScenarioArg::value_parser())]
     pub scenario: super::ScenarioArg,
     /// Seed of the noise; overrides a scenario file's `seed` (default 1).
     #[arg(long)]

@@ -23,8 +23,8 @@ pub struct Args {
     pub path: PathBuf,
     /// Keep the path in free space of this map (corridor constraints); `builtin` for the
     /// project's own map. Without it, Algorithm 1 alone.
-    #[arg(long)]
-    pub map: Option<String>,
+    #[arg(long, value_parser = super::MapArg::value_parser())]
+    pub map: Option<super::MapArg>,
     /// Robot radius plus margin for the inflation (m), with --map.
     #[arg(long, default_value_t = 0.3)]
     pub radius: f64,

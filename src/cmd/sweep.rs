@@ -45,7 +45,7 @@ pub struct Args {
     /// Scenario: `paper` (the task A -> B -> C on the built-in map), `tuning` or a TOML
     /// scenario file
     /// (its map, waypoints, vehicle, controller and noise; its load is replaced by the sweep's).
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", value_parser = super::ScenarioArg::value_parser())]
     pub scenario: super::ScenarioArg,
     /// Payload masses (kg), comma-separated, each within 0 ..= 3 times the vehicle's mass.
     #[arg(

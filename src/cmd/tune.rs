@@ -40,7 +40,7 @@ use std::time::Instant;
 pub struct Args {
     /// Scenario to tune on: `tuning` (the built-in tuning task, scenarios/tuning.toml),
     /// `paper`, or a TOML scenario file.
-    #[arg(long, default_value = "tuning")]
+    #[arg(long, default_value = "tuning", value_parser = super::ScenarioArg::value_parser())]
     pub scenario: super::ScenarioArg,
     /// Threads (default one per core); the results do not depend on it.
     #[arg(long, value_parser = clap::value_parser!(u16).range(1..=256))]

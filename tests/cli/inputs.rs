@@ -354,3 +354,73 @@ fn a_map_yaml_with_a_byte_order_mark_is_read() {
     assert_eq!(code, 0, "{err}");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Item 10: a file name that is not UTF-8 was refused by the argument parser ("invalid UTF-8
+/// was detected in one or more arguments", naming no flag) for `--map` and `--scenario`.
+#[test]
+fn file_names_that_are_not_utf8_are_taken_as_paths() {
+    use std::os::unix::ffi::OsStrExt;
+    let d = tmp("latin1");
+    free_map(&d, "");
+    let name = |s: &[u8]| d.join(std::ffi::OsStr::from_bytes(s));
+    let map = name(b"map-\xe9.yaml");
+    std::fs::copy(d.join("free.yaml"), &map).unwrap();
+    let out = d.join("out");
+    let (code, err) = agv_within(
+        &[
+            os("plan"),
+            os("--map"),
+            map.as_os_str(),
+            os("--start"),
+            os("0.5,0.5,0"),
+            os("--goal"),
+            os("1.5,1.5,0"),
+            os("--radius"),
+            os("0.1"),
+            os("--out"),
+            out.as_os_str(),
+        ],
+        120,
+    );
+    assert_eq!(code, 0, "{err}");
+    let path = name(b"path-\xe9.csv");
+    std::fs::write(&path, "x,y\n0.5,0.5\n1,0.6\n1.5,0.5\n").unwrap();
+    let smoothed = out.join("s.csv");
+    let (code, err) = agv_within(
+        &[
+            os("smooth"),
+            os("--path"),
+            path.as_os_str(),
+            os("--map"),
+            map.as_os_str(),
+            os("--radius"),
+            os("0.1"),
+            os("--out"),
+            smoothed.as_os_str(),
+        ],
+        120,
+    );
+    assert_eq!(code, 0, "{err}");
+    // A scenario file of that kind of name is read (and its error names the file).
+    let scenario = name(b"bad-\xe9.toml");
+    std::fs::write(&scenario, "this is not [toml").unwrap();
+    for sub in ["simulate", "faults", "sweep"] {
+        let (code, err) = agv_within(
+            &[
+                os(sub),
+                os("--scenario"),
+                scenario.as_os_str(),
+                os("--out"),
+                out.as_os_str(),
+            ],
+            60,
+        );
+        assert_eq!(code, 2, "{sub}: {err}");
+        assert!(!err.contains("invalid UTF-8"), "{sub}: {err}");
+        assert!(
+            err.contains("--scenario") && err.contains("bad-"),
+            "{sub}: {err}"
+        );
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -95,7 +95,7 @@ pub struct Args {
     no_noise: bool,
     /// With `--case`: also write `DIR/reso_caseN.csv` and `DIR/pid_caseN.csv`, one row per
     /// 100 Hz tick (the RESO's `b0` and payload estimate over time among the columns).
-    #[arg(long, requires = "case")]
+    #[arg(long, requires = "case", conflicts_with = "study")]
     out: Option<std::path::PathBuf>,
 }
 

@@ -25,7 +25,8 @@ use std::time::Instant;
 #[command(
     after_help = "Example:\n  agv nmpc --problem ../shared/anchors/reference/tracking_nmpc_result.json\n\n\
 Keys: z0 (3), r (H+1 rows of 3: r_0..r_H), u_ref (2), dt (number or H numbers), optional u_prev (2);\n\
-optional overrides Q (3 or 3x3), R (2 or 2x2), S (2 or 2x2), v_min, v_max, w_max, k_vw, v_lim."
+optional overrides Q (3 or 3x3), R (2 or 2x2), S (2 or 2x2), v_min, v_max, w_max, k_vw, v_lim.\n\
+Any other key is refused (the anchors' result keys, U_opt, J_opt, ..., are read past)."
 )]
 pub struct Args {
     /// The problem file.
@@ -96,7 +97,42 @@ pub fn parse_problem_text(text: &str) -> Result<Problem, CliError> {
 /// `2H` inputs (`H = 500`: an 8 MB Hessian, factored in milliseconds).
 pub const MAX_HORIZON: usize = 500;
 
+/// The keys of a problem file.
+pub const PROBLEM_KEYS: [&str; 13] = [
+    "z0", "r", "u_ref", "dt", "u_prev", "Q", "R", "S", "v_min", "v_max", "w_max", "k_vw", "v_lim",
+];
+
+/// The results in the anchors' `tracking_nmpc_result.json` (a problem file with IPOPT's answer
+/// beside it): read past, not used.
+pub const ANCHOR_RESULT_KEYS: [&str; 9] = [
+    "machine",
+    "nlpsol_build_s(2 solvers)",
+    "J_opt",
+    "J_check_by_simulation",
+    "max_violation",
+    "active_constraints(count of stages)",
+    "U_opt",
+    "Z_opt",
+    "timings",
+];
+
+/// Refuses a key that is neither a problem key nor one of the anchors' results: a misspelt
+/// key (`v_mx`) would otherwise leave its setting at the default without a word.
+fn known_keys(o: &Object) -> Result<(), CliError> {
+    match o
+        .keys()
+        .find(|k| !PROBLEM_KEYS.contains(&k.as_str()) && !ANCHOR_RESULT_KEYS.contains(&k.as_str()))
+    {
+        None => Ok(()),
+        Some(k) => Err(CliError::Input(format!(
+            "key `{k}`: unknown; a problem's keys are {}",
+            PROBLEM_KEYS.join(", ")
+        ))),
+    }
+}
+
 fn parse_problem(o: &Object) -> Result<Problem, CliError> {
+    known_keys(o)?;
     let z0 = vec_key(o, "z0", Some(3))?;
     let r = mat_key(o, "r", None, Some(3))?;
     if r.len() < 2 {

@@ -424,3 +424,23 @@ fn file_names_that_are_not_utf8_are_taken_as_paths() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Item 13: a misspelt key of an NMPC problem (`v_mx`) was ignored; `agv dynamics --study`
+/// ignored `--out`.
+#[test]
+fn unknown_nmpc_keys_and_ignored_flags_are_refused() {
+    let d = tmp("keys");
+    let p = write(&d, "vmx.json", &nmpc_problem(r#", "v_mx": 0.5"#));
+    refused(&["nmpc", "--problem", &p], &["key `v_mx`", "unknown"]);
+    refused(
+        &[
+            "dynamics",
+            "--study",
+            "--out",
+            d.join("o").to_str().unwrap(),
+        ],
+        &["--out", "--study"],
+    );
+    assert!(!d.join("o").exists());
+    std::fs::remove_dir_all(&d).ok();
+}

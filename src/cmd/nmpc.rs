@@ -26,7 +26,9 @@ use std::time::Instant;
     after_help = "Example:\n  agv nmpc --problem ../shared/anchors/reference/tracking_nmpc_result.json\n\n\
 Keys: z0 (3), r (H+1 rows of 3: r_0..r_H), u_ref (2), dt (number or H numbers), optional u_prev (2);\n\
 optional overrides Q (3 or 3x3), R (2 or 2x2), S (2 or 2x2), v_min, v_max, w_max, k_vw, v_lim.\n\
-Any other key is refused (the anchors' result keys, U_opt, J_opt, ..., are read past)."
+Any other key is refused (the anchors' result keys, U_opt, J_opt, ..., are read past).\n\
+Ranges: |x|, |y| of z0 and r <= 1e4 m, |theta| <= 1000 rad; |u_prev|, |u_ref| <= 1000; 0 <= dt <= 10 s;\n\
+entries of Q, R, S within 1e6 in size, diagonals >= 0; the limits within 1000."
 )]
 pub struct Args {
     /// The problem file.
@@ -131,6 +133,85 @@ fn known_keys(o: &Object) -> Result<(), CliError> {
     }
 }
 
+/// Largest `|x|`, `|y|` of a pose in `z0` and `r` (m): a map of the largest size read
+/// (2^24 cells) at 1 m cells is 4 km across.
+pub const MAX_POSITION_M: f64 = 1e4;
+/// Largest `|theta|` in `z0` and `r` (rad): headings may be unwrapped, over some 160 turns.
+pub const MAX_HEADING_RAD: f64 = 1e3;
+/// Largest `|v|`, `|w|` of `u_prev` and `u_ref` (m/s, rad/s): the limits' own bound
+/// ([`agv_runtime::limits::MAX_LIMIT`], as `v_max`).
+pub const MAX_INPUT: f64 = agv_runtime::limits::MAX_LIMIT;
+/// Largest step `dt` (s): the anchors' is 0.05.
+pub const MAX_DT_S: f64 = 10.0;
+/// Largest entry of `Q`, `R`, `S` in size: weights span six decades above 1 (the anchors'
+/// smallest is 0.01), beyond which the condensed QP's conditioning, not the problem, decides.
+pub const MAX_WEIGHT: f64 = 1e6;
+
+/// `Err` naming `key` unless `lo <= x <= hi`; `rule` says the range.
+fn within(key: &str, x: f64, lo: f64, hi: f64, rule: &str) -> Result<(), CliError> {
+    if (lo..=hi).contains(&x) {
+        Ok(())
+    } else {
+        // 1e300, not its 301 digits.
+        let shown = if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+            format!("{x:e}")
+        } else {
+            format!("{x}")
+        };
+        Err(CliError::Input(format!(
+            "key `{key}`: {shown} is out of range: allowed {rule}"
+        )))
+    }
+}
+
+/// A pose of `z0` or `r` (named `key`) within [`MAX_POSITION_M`] and [`MAX_HEADING_RAD`].
+fn pose_within(key: &str, p: &[f64]) -> Result<(), CliError> {
+    let (m, rad) = (MAX_POSITION_M, MAX_HEADING_RAD);
+    within(&format!("{key}[0]"), p[0], -m, m, "|x| <= 1e4 m")?;
+    within(&format!("{key}[1]"), p[1], -m, m, "|y| <= 1e4 m")?;
+    within(&format!("{key}[2]"), p[2], -rad, rad, "|theta| <= 1000 rad")
+}
+
+/// An input `(v, w)` of `u_prev` or `u_ref` within [`MAX_INPUT`].
+fn input_within(key: &str, u: &[f64]) -> Result<(), CliError> {
+    for (i, &x) in u.iter().enumerate() {
+        let rule = "|v|, |w| <= 1000 (m/s, rad/s), as the limits";
+        within(&format!("{key}[{i}]"), x, -MAX_INPUT, MAX_INPUT, rule)?;
+    }
+    Ok(())
+}
+
+/// A weight as the file gives it (a diagonal or rows) within [`MAX_WEIGHT`], its diagonal
+/// `>= 0`.
+fn weight_within<const N: usize>(o: &Object, key: &str, m: &[[f64; N]; N]) -> Result<(), CliError> {
+    let Some(v) = o.get(key) else {
+        return Ok(());
+    };
+    let diagonal = v
+        .as_array()
+        .is_some_and(|a| a.iter().all(serde_json::Value::is_number));
+    let (w, diag_rule, rule) = (
+        MAX_WEIGHT,
+        "0 <= a diagonal entry <= 1e6",
+        "|an entry| <= 1e6",
+    );
+    for i in 0..N {
+        for j in 0..N {
+            let name = if diagonal {
+                format!("{key}[{i}]")
+            } else {
+                format!("{key}[{i}][{j}]")
+            };
+            if i == j {
+                within(&name, m[i][j], 0.0, w, diag_rule)?;
+            } else if !diagonal {
+                within(&name, m[i][j], -w, w, rule)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 fn parse_problem(o: &Object) -> Result<Problem, CliError> {
     known_keys(o)?;
     let z0 = vec_key(o, "z0", Some(3))?;
@@ -147,12 +228,27 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
             "key `r`: a horizon of {h} steps; at most {MAX_HORIZON} are accepted"
         )));
     }
+    pose_within("z0", &z0)?;
+    for (k, row) in r.iter().enumerate() {
+        pose_within(&format!("r[{k}]"), row)?;
+    }
     let u_ref = vec_key(o, "u_ref", Some(2))?;
+    input_within("u_ref", &u_ref)?;
     let dt = dt_key(o, "dt", h)?;
+    let one_dt = !o.get("dt").is_some_and(serde_json::Value::is_array);
+    for (i, &x) in dt.iter().enumerate() {
+        let key = if one_dt {
+            "dt".to_string()
+        } else {
+            format!("dt[{i}]")
+        };
+        within(&key, x, 0.0, MAX_DT_S, "0 <= dt <= 10 s")?;
+    }
     let u_prev = match o.get("u_prev") {
         None | Some(serde_json::Value::Null) => None,
         Some(v) => {
             let u = super::json::vec_of("u_prev", v, Some(2))?;
+            input_within("u_prev", &u)?;
             Some([u[0], u[1]])
         }
     };
@@ -165,6 +261,9 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
         rate_from_previous: u_prev.is_some(),
     };
     weights.qf = weights.q;
+    weight_within(o, "Q", &weights.q)?;
+    weight_within(o, "R", &weights.r)?;
+    weight_within(o, "S", &weights.s)?;
     weights
         .validate()
         .map_err(|e| CliError::Input(format!("weights: {e}")))?;

@@ -444,3 +444,47 @@ fn unknown_nmpc_keys_and_ignored_flags_are_refused() {
     assert!(!d.join("o").exists());
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Item 15: `u_prev = [1e300, 1e300]` exited 0 with `numerical_error`: every number of an
+/// NMPC problem has a stated range (README), and one outside it is bad input naming the key.
+#[test]
+fn nmpc_numbers_outside_their_range_are_refused() {
+    let d = tmp("ranges");
+    for (i, (extra, key)) in [
+        (r#", "u_prev": [1e300, 1e300]"#, "key `u_prev[0]`"),
+        (r#", "u_prev": [0, -2000]"#, "key `u_prev[1]`"),
+        (r#", "Q": [1, 1e300, 1]"#, "key `Q[1]`"),
+        (r#", "R": [[1, 0], [0, 1e9]]"#, "key `R[1][1]`"),
+        (r#", "S": [-1, 1]"#, "key `S[0]`"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let p = write(&d, &format!("p{i}.json"), &nmpc_problem(extra));
+        refused(&["nmpc", "--problem", &p], &[key, "allowed"]);
+    }
+    for (i, (from, to, key)) in [
+        (
+            "\"z0\": [0.01, 0, 0]",
+            "\"z0\": [1e300, 0, 0]",
+            "key `z0[0]`",
+        ),
+        ("\"z0\": [0.01, 0, 0]", "\"z0\": [0, 0, 1e6]", "key `z0[2]`"),
+        ("[0.04, 0, 0]", "[0.04, -1e12, 0]", "key `r[2][1]`"),
+        (
+            "\"u_ref\": [0.4, 0.0]",
+            "\"u_ref\": [0.4, 1e300]",
+            "key `u_ref[1]`",
+        ),
+        ("\"dt\": 0.05", "\"dt\": 1e300", "key `dt`"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let text = nmpc_problem("").replace(from, to);
+        assert_ne!(text, nmpc_problem(""));
+        let p = write(&d, &format!("q{i}.json"), &text);
+        refused(&["nmpc", "--problem", &p], &[key, "allowed"]);
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -217,6 +217,8 @@ impl Hierarchy {
         for f in faults {
             f.validate()
                 .map_err(|e| SimError::Fault(format!("{}: {e}", f.text())))?;
+            f.check_vehicle(&settings.controller)
+                .map_err(|e| SimError::Fault(format!("{}: {e}", f.text())))?;
         }
         let boxes = faults
             .iter()

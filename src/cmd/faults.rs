@@ -29,7 +29,8 @@ use std::path::PathBuf;
     after_help = "Examples:\n  agv faults --out out/faults\n  agv faults --seeds 4 --jobs 2 --out out/faults\n  agv faults --fault dropout@10,for=2 --fault payload_step@20,kg=90 --out out/two\n\n\
 A fault is KIND@T[,KEY=VALUE...] (T: seconds on the reference's clock; `for`: its duration).\n\
 Kinds and keys: dropout, nan_pose, stale_pose (for); jump (for, m, rad); noise_burst (for, std);\n\
-payload_step (kg); force_step, impulse (for, n, nm); torque_saturation (for, fraction);\n\
+payload_step (kg, at most 3 times the vehicle's mass: 90); force_step, impulse (for, n, nm);\n\
+torque_saturation (for, fraction, at least what brakes the heaviest vehicle at the stop's deceleration: 0.25);\n\
 weak_motor, wheel_slip (for, wheel=right|left, fraction); stuck_motor (for, wheel); tick_jitter (for, ms);\n\
 mpc_iteration_cap (for, iterations); mpc_failure (ticks); obstacle (m ahead, size, across)."
 )]
@@ -196,6 +197,12 @@ pub fn run(a: Args) -> Result<(), CliError> {
             })
             .collect::<Result<_, _>>()?
     };
+    // Within what the scenario's vehicle is specified for (a payload at most three times its
+    // mass, a torque saturation it can still brake with), before any run.
+    for (_, f) in &faults {
+        f.for_vehicle(&scenario.hierarchy.controller)
+            .map_err(|e| CliError::Input(format!("--fault {e}")))?;
+    }
     super::output::prepare_dir(&a.out, "--out")?;
     let plan = scenario
         .plan()

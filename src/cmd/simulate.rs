@@ -131,6 +131,12 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .map(|t| Fault::parse(t).map_err(|e| CliError::Input(format!("--fault {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
     let (scenario, loads) = scenario_of(&a.scenario)?;
+    // Within what the scenario's vehicle is specified for (its own faults are checked when
+    // it is read).
+    for f in &faults {
+        f.for_vehicle(&scenario.hierarchy.controller)
+            .map_err(|e| CliError::Input(format!("--fault {e}")))?;
+    }
     // The scenario file's `[[faults]]`, then the command line's.
     let faults = [scenario.faults.clone(), faults].concat();
     let boxes = faults

@@ -488,3 +488,29 @@ fn nmpc_numbers_outside_their_range_are_refused() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Item 11: `torque_saturation` at `fraction=0` collided in every load (reported
+/// `protective_stop`), `payload_step` at 500 kg ended `failed`: values the vehicle is not
+/// specified for are refused, naming the key and its range.
+#[test]
+fn faults_the_vehicle_is_not_specified_for_are_refused() {
+    let d = tmp("spec");
+    let o = d.join("o");
+    let o = o.to_str().unwrap();
+    for (fault, names) in [
+        (
+            "torque_saturation@5,fraction=0",
+            &["fraction = 0", "0.25 <= fraction <= 1"],
+        ),
+        (
+            "torque_saturation@5,fraction=0.2",
+            &["fraction = 0.2", "0.25 <= fraction <= 1"],
+        ),
+        ("payload_step@5,kg=500", &["kg = 500", "0 <= kg <= 90"]),
+        ("payload_step@5,kg=91", &["kg = 91", "0 <= kg <= 90"]),
+    ] {
+        refused(&["faults", "--fault", fault, "--out", o], names);
+        refused(&["simulate", "--fault", fault, "--out", o], names);
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

@@ -364,5 +364,14 @@ mod tests {
         assert!(e.contains("unknown kind"), "{e}");
         let e = resolve("[[faults]]\nkind = \"dropout\"\nat = 1\ncolour = 3\n").unwrap_err();
         assert!(e.starts_with("faults[0].colour: unknown key"), "{e}");
+        // Within what the scenario's vehicle is specified for: three times its mass.
+        let e = resolve("[[faults]]\nkind = \"payload_step\"\nat = 1\nkg = 120\n").unwrap_err();
+        assert!(e.contains("kg = 120") && e.contains("0 <= kg <= 90"), "{e}");
+        let heavier =
+            "[vehicle]\nmass_kg = 40.0\n[[faults]]\nkind = \"payload_step\"\nat = 1\nkg = 120\n";
+        assert!(resolve(heavier).is_ok(), "{:?}", resolve(heavier));
+        let e = resolve("[[faults]]\nkind = \"torque_saturation\"\nat = 1\nfraction = 0.1\n")
+            .unwrap_err();
+        assert!(e.contains("0.25 <= fraction <= 1"), "{e}");
     }
 }

@@ -509,7 +509,9 @@ impl ScenarioFile {
                         });
                     }
                 }
+                // In range, and within what this scenario's vehicle is specified for.
                 agv_sim::faults::Fault::parse(&f.text())
+                    .and_then(|fault| fault.for_vehicle(&hierarchy.controller))
                     .map_err(|source| ScenarioFileError::Fault { index, source })
             })
             .collect::<Result<Vec<_>, _>>()?;

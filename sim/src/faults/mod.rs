@@ -13,10 +13,10 @@
 //! | `noise_burst` | `for` (1), `std` (0.05) | extra localisation noise per axis (m; heading std/0.3 rad/m) |
 //! | `nan_pose` | `for` (1) | NaN poses marked valid |
 //! | `stale_pose` | `for` (0.3) | the same pose and stamp repeated |
-//! | `payload_step` | `kg` (90) | the payload becomes `kg` |
+//! | `payload_step` | `kg` (90) | the payload becomes `kg` (at most [`max_payload_kg`], three times the vehicle's mass) |
 //! | `force_step` | `n` (20), `nm` (0) | a lasting external force and torque |
 //! | `impulse` | `for` (0.1), `n` (100), `nm` (0) | a short push |
-//! | `torque_saturation` | `for` (inf), `fraction` (0.5) | both wheels limited to a fraction |
+//! | `torque_saturation` | `for` (inf), `fraction` (0.5) | both wheels limited to a fraction (at least [`min_torque_fraction`], 0.25: braking the heaviest specified vehicle at the stop's deceleration) |
 //! | `weak_motor` | `for` (inf), `wheel` (right), `fraction` (0.5) | one wheel's input scaled |
 //! | `wheel_slip` | `for` (1), `wheel` (right), `fraction` (0.3) | one wheel transmits a fraction (traction) |
 //! | `stuck_motor` | `for` (inf), `wheel` (right) | one wheel's input zero |
@@ -38,6 +38,6 @@ mod spec;
 pub use inject::{FaultInjector, PlantChange};
 pub use run::{run_with_faults, FaultRunReport, Outcome, MAX_EXTRA_S, REPLAN_MARGIN_M};
 pub use spec::{
-    Fault, FaultError, FaultKind, FaultSpec, Wheel, MAX_FAULT_TIME_S, MIN_OBSTACLE_AHEAD_M,
-    SENSING_RANGE_M,
+    max_payload_kg, min_torque_fraction, Fault, FaultError, FaultKind, FaultSpec, OutOfSpec, Wheel,
+    MAX_FAULT_TIME_S, MAX_PAYLOAD_RATIO, MIN_OBSTACLE_AHEAD_M, SENSING_RANGE_M,
 };

@@ -1,8 +1,9 @@
 //! What a fault is: its kind, when, for how long, and its sizes as typed fields per kind;
 //! read from and written as `KIND@T[,KEY=VALUE...]`.
 
-use agv_controllers::control::hierarchy::HIGH_TICK_S;
+use agv_controllers::control::hierarchy::{HierarchyControllerSettings, HIGH_TICK_S};
 use agv_runtime::setting::{require, BadSetting};
+use agv_runtime::vehicle::Actuation;
 
 /// The kinds of [`Fault`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -322,6 +323,60 @@ pub struct FaultError {
     pub problem: String,
 }
 
+/// The heaviest payload a vehicle is specified for, in multiples of its own mass `M_0`: the
+/// paper's payload range (its case 2 carries three times the vehicle's mass).
+pub const MAX_PAYLOAD_RATIO: f64 = 3.0;
+
+/// A fault's size outside what the vehicle it runs on is specified for ([`Fault::check_vehicle`]):
+/// the range depends on the vehicle, so it is stated with numbers.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("{key} = {value} is outside what the vehicle is specified for: allowed {lo} <= {key} <= {hi} ({why})")]
+pub struct OutOfSpec {
+    /// The key (`kg`, `fraction`).
+    pub key: &'static str,
+    /// The value given.
+    pub value: f64,
+    /// The least value allowed.
+    pub lo: f64,
+    /// The largest value allowed.
+    pub hi: f64,
+    /// Where the range comes from.
+    pub why: &'static str,
+}
+
+/// `x` to nine decimals: a bound computed from the vehicle's parameters (`60 / 240`) is
+/// stated and compared as the number it is meant to be, not `0.25000000000000006`.
+fn tidy(x: f64) -> f64 {
+    (x * 1e9).round() / 1e9
+}
+
+/// The heaviest payload `controller`'s vehicle is specified for (kg):
+/// [`MAX_PAYLOAD_RATIO`] times its mass.
+pub fn max_payload_kg(controller: &HierarchyControllerSettings) -> f64 {
+    tidy(MAX_PAYLOAD_RATIO * controller.params.mass_kg)
+}
+
+/// The least `torque_saturation` fraction `controller`'s vehicle is specified for: the
+/// fraction of the wheels' limit at which they still brake the heaviest vehicle specified
+/// (`M_0` plus [`max_payload_kg`]) at the supervisor's stop deceleration `decel_mps2`, i.e.
+/// stop it within the distance the stop and the collision monitor plan for. Below it a
+/// protective stop overruns that distance. The wheels' braking torque at the limit is the
+/// torque limit (torque drive) or the motors' stall torque `k_t V_max / R_a` within it
+/// (voltage drive). Default vehicle, torque drive: `120 kg * 0.5 m/s^2 / (2 * 12 N m / 0.1 m)
+/// = 0.25`.
+pub fn min_torque_fraction(controller: &HierarchyControllerSettings) -> f64 {
+    let p = &controller.params;
+    let torque_nm = match controller.actuation {
+        Actuation::Torque => p.wheel_torque_max_nm,
+        Actuation::DcMotor => p
+            .wheel_torque_max_nm
+            .min(p.motor.torque_constant_nm_per_a * p.motor.voltage_max_v / p.motor.resistance_ohm),
+    };
+    let force_n = 2.0 * torque_nm / p.wheel_radius_m;
+    let heaviest_kg = p.mass_kg + max_payload_kg(controller);
+    tidy(heaviest_kg * controller.supervisor.decel_mps2 / force_n)
+}
+
 /// Longest fault start and duration accepted (s): a run is a few minutes.
 pub const MAX_FAULT_TIME_S: f64 = 3600.0;
 
@@ -485,6 +540,58 @@ impl Fault {
         Ok(f)
     }
 
+    /// Checks the sizes against the vehicle of `controller`: a `payload_step` at most
+    /// [`max_payload_kg`], a `torque_saturation` at least [`min_torque_fraction`]. Beyond them
+    /// the campaign's claim (a goal reached or a protective stop, without a collision) is not
+    /// the vehicle's to keep: at `fraction=0` the wheels cannot brake and every load collides,
+    /// at 500 kg the run fails.
+    ///
+    /// # Errors
+    /// [`OutOfSpec`] naming the key and the range.
+    pub fn check_vehicle(&self, controller: &HierarchyControllerSettings) -> Result<(), OutOfSpec> {
+        match self.spec {
+            FaultSpec::PayloadStep { kg } => {
+                let hi = max_payload_kg(controller);
+                if !(kg >= 0.0 && kg <= hi) {
+                    return Err(OutOfSpec {
+                        key: "kg",
+                        value: kg,
+                        lo: 0.0,
+                        hi,
+                        why: "the paper's payload range: up to three times the vehicle's mass",
+                    });
+                }
+            }
+            FaultSpec::TorqueSaturation { fraction } => {
+                let lo = min_torque_fraction(controller);
+                if !(fraction >= lo && fraction <= 1.0) {
+                    return Err(OutOfSpec {
+                        key: "fraction",
+                        value: fraction,
+                        lo,
+                        hi: 1.0,
+                        why: "below it the wheels cannot brake the heaviest specified vehicle at the stop's deceleration",
+                    });
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// [`Fault::check_vehicle`] as a [`FaultError`] naming the fault.
+    ///
+    /// # Errors
+    /// As [`Fault::check_vehicle`].
+    pub fn for_vehicle(self, controller: &HierarchyControllerSettings) -> Result<Self, FaultError> {
+        self.check_vehicle(controller)
+            .map(|()| self)
+            .map_err(|e| FaultError {
+                text: self.text(),
+                problem: e.to_string(),
+            })
+    }
+
     /// Checks the ranges.
     ///
     /// # Errors
@@ -589,5 +696,53 @@ impl Fault {
     /// Whether the fault is in force at `t`.
     pub(super) fn active(&self, t: f64) -> bool {
         t >= self.at_s - 1e-9 && t < self.at_s + self.duration_s - 1e-9
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_the_vehicle_is_not_specified_for_are_refused() {
+        let c = HierarchyControllerSettings::default();
+        assert_eq!(max_payload_kg(&c), 90.0);
+        assert_eq!(min_torque_fraction(&c), 0.25);
+        for (text, ok) in [
+            ("payload_step@5,kg=90", true),
+            ("payload_step@5,kg=0", true),
+            ("payload_step@5,kg=90.5", false),
+            ("payload_step@5,kg=500", false),
+            ("torque_saturation@5,fraction=0.25", true),
+            ("torque_saturation@5,fraction=1", true),
+            ("torque_saturation@5,fraction=0.2", false),
+            ("torque_saturation@5,fraction=0", false),
+            ("weak_motor@5,fraction=0", true),
+        ] {
+            let f = Fault::parse(text).unwrap();
+            assert_eq!(f.check_vehicle(&c).is_ok(), ok, "{text}");
+        }
+        let e = Fault::parse("torque_saturation@5,fraction=0")
+            .unwrap()
+            .for_vehicle(&c)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("fraction = 0") && e.contains("0.25 <= fraction <= 1"),
+            "{e}"
+        );
+        let e = Fault::parse("payload_step@5,kg=500")
+            .unwrap()
+            .for_vehicle(&c)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("kg = 500") && e.contains("0 <= kg <= 90"), "{e}");
+        // A heavier vehicle carries more; motors with less stall torque need more of it.
+        let mut heavy = c;
+        heavy.params.mass_kg = 60.0;
+        assert_eq!(max_payload_kg(&heavy), 180.0);
+        let mut motors = c.with_motors();
+        motors.params.motor.voltage_max_v = 6.0;
+        assert_eq!(min_torque_fraction(&motors), 0.5);
     }
 }

@@ -27,10 +27,42 @@ fn says_something(e: &impl std::fmt::Display) {
     );
 }
 
-/// `map_server` YAML: parsed and validated, or a named error.
+/// A byte-order mark: a file that starts with one reads as the file without it.
+const BOM: &str = "\u{feff}";
+
+/// Text of more than 40 characters (the cut of an error's quoted value), none of them ASCII
+/// and of two to four bytes each, picked by `data`: what a reader must name, never cut inside
+/// a character.
+fn non_ascii(data: &[u8]) -> String {
+    const CHARS: [char; 6] = [
+        '\u{e9}',
+        '\u{df}',
+        '\u{20ac}',
+        '\u{1f600}',
+        '\u{feff}',
+        '\u{4e2d}',
+    ];
+    (0..41 + data.len() % 8)
+        .map(|i| CHARS[usize::from(data.get(i).copied().unwrap_or(0)) % CHARS.len()])
+        .collect()
+}
+
+/// `map_server` YAML: parsed and validated, or a named error; the same after a byte-order
+/// mark. Its bytes taken as a `--map` and a `--scenario` argument are a path with those bytes,
+/// whatever they are (a name that is not UTF-8 is a name).
 pub fn map_yaml(data: &[u8]) {
+    path_arguments(data);
     let Some(yaml) = text(data) else { return };
-    match MapMetadata::parse(yaml, nowhere()) {
+    let plain = MapMetadata::parse(yaml, nowhere());
+    // One mark opens a stream; a second would be text.
+    let unmarked = yaml.strip_prefix(BOM).unwrap_or(yaml);
+    let marked = MapMetadata::parse(&format!("{BOM}{unmarked}"), nowhere());
+    match (&plain, &marked) {
+        (Ok(a), Ok(b)) => assert_eq!(a, b, "a byte-order mark changed the map"),
+        (Err(_), Err(_)) => {}
+        _ => panic!("a byte-order mark changed the outcome: {plain:?} / {marked:?}"),
+    }
+    match plain {
         Ok(meta) => {
             meta.validate().map_or_else(
                 |e| says_something(&e),
@@ -45,6 +77,28 @@ pub fn map_yaml(data: &[u8]) {
         Err(e) => says_something(&e),
     }
 }
+
+/// `data` as the value of `--map` and `--scenario`: `builtin`, `paper`, `tuning` or a path
+/// with exactly these bytes; an unknown scenario is a message naming `--scenario`.
+#[cfg(unix)]
+fn path_arguments(data: &[u8]) {
+    use agv::cmd::{MapArg, ScenarioArg};
+    use std::os::unix::ffi::OsStrExt;
+    let arg = std::ffi::OsStr::from_bytes(data);
+    match MapArg::from_os(arg.to_os_string()) {
+        MapArg::Builtin => assert_eq!(data, b"builtin"),
+        MapArg::File(p) => assert_eq!(p.as_os_str().as_bytes(), data),
+    }
+    match ScenarioArg::from_os(arg.to_os_string()) {
+        Ok(ScenarioArg::Paper) => assert_eq!(data, b"paper"),
+        Ok(ScenarioArg::Tuning) => assert_eq!(data, b"tuning"),
+        Ok(ScenarioArg::File(p)) => assert_eq!(p.as_os_str().as_bytes(), data),
+        Err(e) => assert!(e.starts_with("--scenario "), "{e}"),
+    }
+}
+
+#[cfg(not(unix))]
+fn path_arguments(_: &[u8]) {}
 
 fn metadata(mode: MapMode) -> MapMetadata {
     MapMetadata {
@@ -82,8 +136,18 @@ pub fn map_image(data: &[u8]) {
 
 /// A scenario file: parsed and resolved (its map may only be built in: a file it names is
 /// looked for in a missing folder), or a named error.
+///
+/// A byte-order mark before the text changes nothing.
 pub fn scenario_toml(data: &[u8]) {
     let Some(toml) = text(data) else { return };
+    let unmarked = toml.strip_prefix(BOM).unwrap_or(toml);
+    let marked = ScenarioFile::parse(&format!("{BOM}{unmarked}"));
+    assert_eq!(
+        marked.is_ok(),
+        ScenarioFile::parse(toml).is_ok(),
+        "a byte-order mark changed the outcome: {:?}",
+        marked.err().map(|e| e.to_string())
+    );
     match ScenarioFile::parse(toml) {
         Ok(file) => match file.resolve(nowhere()) {
             Ok(s) => {
@@ -102,17 +166,52 @@ pub fn scenario_toml(data: &[u8]) {
     }
 }
 
-/// A path file (`x,y` lines): at least two finite waypoints, or a named error.
+/// A path file (`x,y` lines): at least two finite waypoints, none repeating the one before
+/// it, or a named error; the same path after a byte-order mark, and with every line after the
+/// first written twice (a point standing still is the same path).
 pub fn path_csv(data: &[u8]) {
+    use agv::cmd::smooth::parse_path;
     let Some(csv) = text(data) else { return };
-    match agv::cmd::smooth::parse_path(csv, "fuzz.csv") {
+    match parse_path(csv, "fuzz.csv") {
         Ok(path) => {
             assert!(path.len() >= 2);
             assert!(path.iter().flatten().all(|x| x.is_finite()));
+            assert!(path.windows(2).all(|w| w[0] != w[1]), "a repeated point");
+            let unmarked = csv.strip_prefix(BOM).unwrap_or(csv);
+            let marked = parse_path(&format!("{BOM}{unmarked}"), "fuzz.csv");
+            assert_eq!(marked.as_ref().ok(), Some(&path), "{marked:?}");
+            let mut lines = csv.lines();
+            let mut twice: String = lines.next().map(|l| format!("{l}\n")).unwrap_or_default();
+            for l in lines {
+                twice.push_str(&format!("{l}\n{l}\n"));
+            }
+            let doubled = parse_path(&twice, "fuzz.csv");
+            assert_eq!(doubled.as_ref().ok(), Some(&path), "{doubled:?}");
         }
         Err(e) => says_something(&e),
     }
 }
+
+/// `json` with the value of `key` replaced by [`non_ascii`] text, or `None` when `json` is not
+/// an object holding `key`.
+fn with_text_at(json: &str, key: &str, data: &[u8]) -> Option<String> {
+    let mut v: serde_json::Value = serde_json::from_str(json).ok()?;
+    let slot = v.as_object_mut()?.get_mut(key)?;
+    *slot = serde_json::Value::String(non_ascii(data));
+    Some(v.to_string())
+}
+
+/// An error that names `key` (as `` key `K` `` or `` key `K[..` ``).
+fn names_key(e: &impl std::fmt::Display, key: &str) {
+    let e = e.to_string();
+    assert!(
+        e.contains(&format!("key `{key}`")) || e.contains(&format!("key `{key}[")),
+        "the error does not name `{key}`: {e}"
+    );
+}
+
+/// The keys of a QP problem file.
+const QP_KEYS: [&str; 8] = ["P", "q", "c0", "lb", "ub", "G", "h", "u_ref"];
 
 /// Iteration cap of the solvers in these properties.
 const MAX_ITER: usize = 2000;
@@ -159,19 +258,66 @@ fn check_qp_answer(
 
 /// A QP problem file (`agv qp`'s format): solved by the default dual solver with an iteration
 /// cap, or a named error.
+///
+/// A key of a valid file holding non-ASCII text instead is an error naming the key.
 pub fn qp_json(data: &[u8]) {
     let Some(json) = text(data) else { return };
-    match solve_text(json, QpSolverKind::Dual, 1e-9, MAX_ITER, 1) {
-        Ok(r) => check_qp_answer("dual", &r, None, false),
-        Err(e) => says_something(&e),
+    let valid = match solve_text(json, QpSolverKind::Dual, 1e-9, MAX_ITER, 1) {
+        Ok(r) => {
+            check_qp_answer("dual", &r, None, false);
+            true
+        }
+        Err(e) => {
+            says_something(&e);
+            false
+        }
+    };
+    for key in QP_KEYS {
+        let Some(bad) = with_text_at(json, key, data) else {
+            continue;
+        };
+        match solve_text(&bad, QpSolverKind::Dual, 1e-9, MAX_ITER, 1) {
+            Ok(_) => panic!("text at `{key}` was taken for numbers"),
+            Err(e) if valid => names_key(&e, key),
+            Err(e) => says_something(&e),
+        }
     }
 }
 
 /// An NMPC problem file (`agv nmpc`'s format): solved by SQP and by one real-time iteration on
 /// the dual solver, inside the file's limits, or a named error.
+///
+/// A key of a valid file holding non-ASCII text instead is an error naming the key; so is a
+/// key the format does not have (a misspelling).
 pub fn nmpc_json(data: &[u8]) {
+    use agv::cmd::nmpc::{parse_problem_text, ANCHOR_RESULT_KEYS, PROBLEM_KEYS};
     let Some(json) = text(data) else { return };
-    match agv::cmd::nmpc::parse_problem_text(json) {
+    let parsed = parse_problem_text(json);
+    let valid = parsed.is_ok();
+    for key in PROBLEM_KEYS {
+        let Some(bad) = with_text_at(json, key, data) else {
+            continue;
+        };
+        match parse_problem_text(&bad) {
+            // `u_prev` may be null: text is not.
+            Ok(_) => panic!("text at `{key}` was taken for numbers"),
+            Err(e) if valid => names_key(&e, key),
+            Err(e) => says_something(&e),
+        }
+    }
+    if let Ok(serde_json::Value::Object(mut o)) = serde_json::from_str(json) {
+        // A key of the input's own characters, made unknown.
+        let unknown = format!("{}_", non_ascii(data).chars().take(3).collect::<String>());
+        assert!(!PROBLEM_KEYS.contains(&unknown.as_str()));
+        assert!(!ANCHOR_RESULT_KEYS.contains(&unknown.as_str()));
+        o.insert(unknown.clone(), serde_json::Value::from(0.5));
+        match parse_problem_text(&serde_json::Value::Object(o).to_string()) {
+            Ok(_) => panic!("the unknown key `{unknown}` was read past"),
+            Err(e) if valid => names_key(&e, &unknown),
+            Err(e) => says_something(&e),
+        }
+    }
+    match parsed {
         Ok(p) => {
             for rti in [false, true] {
                 match agv::cmd::nmpc::solve(&p, rti, QpSolverKind::Dual) {

@@ -62,7 +62,7 @@ pub struct Args {
     /// Scenario: `paper` (Fig. 3 on the built-in warehouse map), `tuning` (the baselines'
     /// tuning task) or a TOML scenario file
     /// (see scenarios/default.toml).
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = "paper", value_parser = super::ScenarioArg::value_parser())]
     pub scenario: super::ScenarioArg,
     /// Seed of the noise; overrides a scenario file's `seed` (default 1).
     #[arg(long)]
@@ -132,6 +132,12 @@ pub fn run(a: Args) -> Result<(), CliError> {
         .map(|t| Fault::parse(t).map_err(|e| CliError::Input(format!("--fault {e}"))))
         .collect::<Result<Vec<_>, _>>()?;
     let (scenario, loads) = scenario_of(&a.scenario)?;
+    // Within what the scenario's vehicle is specified for (its own faults are checked when
+    // it is read).
+    for f in &faults {
+        f.for_vehicle(&scenario.hierarchy.controller)
+            .map_err(|e| CliError::Input(format!("--fault {e}")))?;
+    }
     // The scenario file's `[[faults]]`, then the command line's.
     let faults = [scenario.faults.clone(), faults].concat();
     let boxes = faults

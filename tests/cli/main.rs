@@ -12,6 +12,7 @@ mod budget;
 mod dynamics;
 mod engine;
 mod hostile_solvers;
+mod inputs;
 mod interrupt;
 mod planning;
 mod scenarios;

@@ -206,43 +206,6 @@ impl<'a, T: Real> Ctx<'a, T> {
         (code, worst)
     }
 
-    /// After [`most_violated`](Self::most_violated) found nothing to add: whether a bound or
-    /// row is broken beyond [`DualSettings::feasibility_tol`] in its own scale, from the
-    /// violations it left in the buffer (`(a'U - b) / ||a||`). The KKT scale of `primal_tol`
-    /// grows with `||q||`; a row's own scale does not.
-    #[inline(always)]
-    pub(super) fn breaks_a_row(&self, data: &Data<T>) -> bool {
-        let lay = self.lay;
-        let n = lay.n;
-        let ni = lay.total_input_rows();
-        let w = &self.w;
-        let tol = self.set.feasibility_tol;
-        let unorm = T::ONE.max(kernels::inf_norm(w.u));
-        let (vu, rest) = w.viol.split_at(n);
-        let (vl, rest) = rest.split_at(n);
-        let (vi, vd) = rest.split_at(ni);
-        let over = |v: T, rhs: T| v > tol * unorm.max(rhs.abs());
-        for j in 0..n {
-            if over(vu[j], data.ub[j]) || over(vl[j], data.lb[j]) {
-                return true;
-            }
-        }
-        for i in 0..ni {
-            if data.h[i].is_finite() && over(vi[i], data.h[i] * w.gin_inv[i]) {
-                return true;
-            }
-        }
-        // The dense rows' violations are in the buffer unless they were skipped this pass.
-        if !(self.set.dense_last && vu.iter().chain(vl).chain(vi).any(|&v| v > self.st.ptol)) {
-            for k in 0..lay.dense_rows {
-                if data.b[k].is_finite() && over(vd[k], data.b[k] * w.ad_inv[k]) {
-                    return true;
-                }
-            }
-        }
-        false
-    }
-
     /// The null-space step of a dependent last row into `lams[..=sing]`.
     #[inline(always)]
     pub(super) fn singular_direction<const F: bool>(&mut self) {
@@ -583,7 +546,7 @@ impl<'a, T: Real> Ctx<'a, T> {
             if T::from_f64(16.0) * T::EPSILON * big
                 > T::from_f64(1e-12) * (T::ONE + objective.abs())
             {
-                objective = direct_objective(w.p, w.qc, w.u);
+                objective = super::kkt::direct_objective(w.p, w.qc, w.u);
             }
             let finite = w.u.iter().fold(true, |f, x| f & x.is_finite());
             if !objective.is_finite() || !finite {
@@ -620,21 +583,6 @@ impl<'a, T: Real> Ctx<'a, T> {
         self.st.info = info;
         info
     }
-}
-
-/// `0.5 U'PU + q'U` from the lower triangle of `P` (column-major `n x n`).
-fn direct_objective<T: Real>(p: &[T], q: &[T], u: &[T]) -> T {
-    let n = u.len();
-    let mut quad = T::ZERO;
-    for j in 0..n {
-        let col = &p[j * n..(j + 1) * n];
-        let mut off = T::ZERO;
-        for i in j + 1..n {
-            off += col[i] * u[i];
-        }
-        quad += u[j] * (T::HALF * col[j] * u[j] + off);
-    }
-    quad + q.iter().zip(u).fold(T::ZERO, |s, (a, b)| s + *a * *b)
 }
 
 /// Normalised violations `(g'u_s - h) / ||g||` of the input rows into `out`, `NU` inputs

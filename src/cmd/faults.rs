@@ -222,11 +222,6 @@ pub fn run(a: Args) -> Result<(), CliError> {
             }
         }
     }
-    super::budget::check_runs(
-        &format!("--scenario {}", a.scenario),
-        cases.len(),
-        plan.mpc_reference.duration(),
-    )?;
     if cases.len() > MAX_RUNS {
         return Err(CliError::Input(format!(
             "{} faults x 3 loads x {} seeds = {} runs: allowed at most {MAX_RUNS} (fewer --seeds or faults)",
@@ -235,6 +230,11 @@ pub fn run(a: Args) -> Result<(), CliError> {
             cases.len()
         )));
     }
+    super::budget::check_runs(
+        &format!("--scenario {}", a.scenario),
+        cases.len(),
+        plan.mpc_reference.duration(),
+    )?;
     let bar = super::progress_bar(cases.len() as u64, "fault runs");
     let run_one = |(label, fault, load_name, load, seed): &(
         String,

@@ -42,6 +42,7 @@
 #![cfg_attr(not(feature = "std"), no_std)]
 #![deny(missing_docs)]
 
+pub mod ad;
 pub mod clock;
 pub mod limits;
 pub mod nmpc;

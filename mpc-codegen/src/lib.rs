@@ -32,9 +32,9 @@
 //! | `input_rows` | linear rows per stage on that stage's inputs (needs `inputs = 2`), default 0 | `input_rows = 2` |
 //! | `state_rows` | linear state rows per stage `F_i x_i <= f_i` (needs `solver = dual` or `admm`), default 0 | `state_rows = 4` |
 //! | `cost` | `diagonal` (weights given as diagonals) or `full` (as matrices), default `diagonal` | `cost = full` |
-//! | `q` | state weight, default identity | `q = [1.0, 1.0, 0.01]` |
+//! | `q` | state weight, default identity (`[a, b, ..]` or `[x; n]`, literals) | `q = [1.0, 1.0, 0.01]`, `[1.0; 3]` |
 //! | `qf` | terminal weight, default `q` | `qf = [10.0, 10.0, 0.1]` |
-//! | `r` | input weight, default identity | `r = [0.5, 0.023]` |
+//! | `r` | input weight, positive definite, default identity | `r = [0.5, 0.023]` |
 //! | `s` | input-increment weight, default zero | `s = [[0.1, 0.0], [0.0, 0.05]]` with `cost = full` |
 //! | `rate_from_previous` | weigh `u_0 - u_prev` by `S`, default `false` | `rate_from_previous = true` |
 #![deny(missing_docs)]

@@ -3,7 +3,7 @@
 
 use crate::parse::Raw;
 use proc_macro2::Span;
-use syn::{Expr, ExprArray, ExprLit, ExprUnary, Ident, ItemStruct, Lit, UnOp};
+use syn::{Expr, ExprArray, ExprLit, ExprRepeat, ExprUnary, Ident, ItemStruct, Lit, UnOp};
 
 /// Which algorithm to emit.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -153,12 +153,31 @@ fn number(e: &Expr) -> Option<f64> {
     }
 }
 
+/// The elements of an array expression: `[a, b, c]` as written, `[x; k]` as `k` copies of
+/// `x` (`k` an integer literal).
+fn elements(e: &Expr) -> Option<Vec<&Expr>> {
+    match e {
+        Expr::Array(ExprArray { elems, .. }) => Some(elems.iter().collect()),
+        Expr::Repeat(ExprRepeat { expr, len, .. }) => {
+            let Expr::Lit(ExprLit {
+                lit: Lit::Int(k), ..
+            }) = &**len
+            else {
+                return None;
+            };
+            let k = k.base10_parse::<usize>().ok()?;
+            Some(vec![&**expr; k])
+        }
+        _ => None,
+    }
+}
+
 /// A vector of `n` numbers.
 fn vector(e: &Expr, key: &str, n: usize, dim: &str, errs: &mut Errors) -> Option<Vec<f64>> {
-    let Expr::Array(ExprArray { elems, .. }) = e else {
+    let Some(elems) = elements(e) else {
         errs.push(
             syn::spanned::Spanned::span(e),
-            format!("`{key}` expects an array of {n} numbers ({dim})"),
+            format!("`{key}` expects an array of {n} numbers ({dim}): `[a, b, ..]` or `[x; {n}]` with literals"),
         );
         return None;
     };
@@ -209,7 +228,7 @@ fn weight(
                 .collect(),
         );
     }
-    let Expr::Array(ExprArray { elems, .. }) = e else {
+    let Some(elems) = elements(e) else {
         errs.push(
             syn::spanned::Spanned::span(e),
             format!("`{key}` expects {n} rows of {n} numbers ({dim}) with `cost = full`"),
@@ -242,6 +261,25 @@ fn weight(
         }
     }
     Some(rows)
+}
+
+/// The first Cholesky pivot of the symmetric `a` that is not above `1e-12` of its largest
+/// diagonal entry (and positive), with its value; `None` when `a` is positive definite.
+fn cholesky_failure(a: &[Vec<f64>]) -> Option<(usize, f64)> {
+    let n = a.len();
+    let dmax = (0..n).map(|i| a[i][i]).fold(0.0f64, f64::max);
+    let mut l = vec![vec![0.0; n]; n];
+    for j in 0..n {
+        let d = a[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
+        if !(d > 1e-12 * dmax) || d <= 0.0 {
+            return Some((j, d));
+        }
+        l[j][j] = d.sqrt();
+        for i in j + 1..n {
+            l[i][j] = (a[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / l[j][j];
+        }
+    }
+    None
 }
 
 pub fn validate(raw: Raw) -> syn::Result<Spec> {
@@ -367,6 +405,16 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
         for (slot, (key, n, what)) in weights.iter_mut().zip(dims) {
             if let Some(e) = get.get(key) {
                 *slot = weight(e, key, n, &format!("{what} = {n}"), full, &mut errs);
+            }
+        }
+        // The condensed Hessian needs R positive definite (it is what makes it invertible
+        // whatever the model): a zero or a semidefinite R fails at `new()` otherwise.
+        if let (Some(r), Some(e)) = (&weights[2], get.get("r")) {
+            if let Some((k, pivot)) = cholesky_failure(r) {
+                errs.push(
+                    syn::spanned::Spanned::span(*e),
+                    format!("`r` must be positive definite: its Cholesky pivot {k} is {pivot:e} (an input weight of 0 leaves the condensed Hessian singular)"),
+                );
             }
         }
     }

@@ -420,3 +420,21 @@ fn capped_solves_through_the_core_lie_in_the_input_set_and_say_so() {
     // The caps bite (else the test shows nothing).
     assert!(capped.iter().all(|&k| k >= 12), "capped solves: {capped:?}");
 }
+
+#[condensed_mpc(states = 3, inputs = 2, horizon = 8, solver = dual, input_rows = 2, q = [2.0; 3], r = [0.5; 2], s = [0.1; 2])]
+struct DualRepeat8;
+
+#[condensed_mpc(states = 3, inputs = 2, horizon = 8, solver = dual, input_rows = 2, q = [2.0, 2.0, 2.0], r = [0.5, 0.5], s = [0.1, 0.1])]
+struct DualListed8;
+
+/// `[x; n]` in the macro is the array of `n` copies: the same weights as listed.
+#[test]
+fn repeated_weights_are_the_listed_ones() {
+    assert_eq!(
+        DualRepeat8::default_weights(),
+        DualListed8::default_weights()
+    );
+    let w = DualRepeat8::default_weights();
+    assert_eq!(w.q[2][2], 2.0);
+    assert_eq!(w.r[1][1], 0.5);
+}

@@ -263,6 +263,49 @@ fn weight(
     Some(rows)
 }
 
+/// The most scalars a generated solver's storage may hold: 2^24 (128 MiB in `f64`).
+pub const MAX_STORAGE: usize = 1 << 24;
+
+/// Why sizes cannot be generated: more constraints than the dual's 15-bit codes number, or
+/// more storage than [`MAX_STORAGE`] (computed by the runtime's own formulas); `None` when
+/// they can.
+fn storage_excess(
+    nx: usize,
+    nu: usize,
+    h: usize,
+    mi: usize,
+    mx: usize,
+    solver: Solver,
+) -> Option<String> {
+    use agv_runtime::solver::dual::MAX_CONSTRAINTS;
+    use agv_runtime::solver::layout;
+    use agv_runtime::solver::Dims;
+    let sizes = format!(
+        "states = {nx}, inputs = {nu}, horizon = {h}, input_rows = {mi}, state_rows = {mx}"
+    );
+    let d = Dims::new(nx, nu, h, mi, mx);
+    let constraints = nu * h + h * mi + h * mx;
+    if solver == Solver::Dual && constraints > MAX_CONSTRAINTS {
+        return Some(format!(
+            "{sizes} make {constraints} constraints (bounds once per input, then every row); the dual active set numbers at most {MAX_CONSTRAINTS}"
+        ));
+    }
+    let own = match solver {
+        Solver::Dual => layout::dual_len(&d),
+        Solver::Fista => layout::fista_len(&d),
+        Solver::ActiveSet => layout::active_set_len(&d),
+        // ADMM's factor lives in faer's own storage, on the heap.
+        Solver::Admm => 0,
+    };
+    let total = d.core_len().saturating_add(own);
+    (total > MAX_STORAGE).then(|| {
+        format!(
+            "{sizes} need {total} scalars of storage ({} MiB in f64); at most {MAX_STORAGE} are generated (a shorter horizon or fewer rows)",
+            total.saturating_mul(8) >> 20
+        )
+    })
+}
+
 /// The first Cholesky pivot of the symmetric `a` that is not above `1e-12` of its largest
 /// diagonal entry (and positive), with its value; `None` when `a` is positive definite.
 fn cholesky_failure(a: &[Vec<f64>]) -> Option<(usize, f64)> {
@@ -416,6 +459,13 @@ pub fn validate(raw: Raw) -> syn::Result<Spec> {
                     format!("`r` must be positive definite: its Cholesky pivot {k} is {pivot:e} (an input weight of 0 leaves the condensed Hessian singular)"),
                 );
             }
+        }
+    }
+    if let (Some(nx), Some(nu), Some(h), Some(mi), Some(mx), Some(sv)) =
+        (nx, nu, horizon, input_rows, state_rows, solver)
+    {
+        if let Some(msg) = storage_excess(nx, nu, h, mi, mx, sv) {
+            errs.push(Span::call_site(), msg);
         }
     }
     if !raw.item.fields.is_empty() {

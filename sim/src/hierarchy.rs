@@ -514,6 +514,18 @@ pub fn run_hierarchy_with(
     plan: &PlannedRoute,
     settings: &HierarchySettings,
 ) -> Result<HierarchyReport, SimError> {
+    run_hierarchy_observed(plan, settings, &mut |_| {})
+}
+
+/// [`run_hierarchy_with`], showing each tick to `observe` ([`crate::observe`]).
+///
+/// # Errors
+/// As [`run_hierarchy_with`].
+pub fn run_hierarchy_observed(
+    plan: &PlannedRoute,
+    settings: &HierarchySettings,
+    observe: crate::observe::Observer<'_>,
+) -> Result<HierarchyReport, SimError> {
     let tr = &hierarchy_reference(plan, settings)?;
     let mut h = Hierarchy::new(tr, settings)?;
     let goals: &[Pose] = plan.poses.get(1..).unwrap_or(&[]);
@@ -568,6 +580,13 @@ pub fn run_hierarchy_with(
         for (p, x) in peak.iter_mut().zip(out.peak) {
             *p = p.max(x);
         }
+        observe(&crate::observe::TickView {
+            k,
+            t,
+            t0,
+            report: &out,
+            hierarchy: &h,
+        });
     }
     scorer.score(t0 + ticks as f64 * HIGH_TICK_S, &h.pose());
     let score = scorer.finish(Some(&plan.footprint));

@@ -13,6 +13,7 @@
 //! * [`load`]: what the simulated vehicle carries.
 //! * [`metrics`]: error statistics, goal checks and the score of a run, for both simulators.
 //! * [`noise`]: the seeded localisation noise.
+//! * [`observe`]: what an observer (a recorder) sees of a run after each tick.
 //!
 //! | label | what | module |
 //! |---|---|---|
@@ -26,6 +27,7 @@ pub mod kinematic;
 pub mod load;
 pub mod metrics;
 pub mod noise;
+pub mod observe;
 pub mod plant;
 
 use agv_controllers::control::hierarchy::HierarchyError;

@@ -99,6 +99,20 @@ pub fn run_with_faults(
     settings: &HierarchySettings,
     faults: &[Fault],
 ) -> Result<FaultRunReport, SimError> {
+    run_with_faults_observed(plan, settings, faults, &mut |_| {})
+}
+
+/// [`run_with_faults`], showing each tick to `observe` ([`crate::observe`]), after the
+/// tick and before a route is planned again.
+///
+/// # Errors
+/// As [`run_with_faults`].
+pub fn run_with_faults_observed(
+    plan: &PlannedRoute,
+    settings: &HierarchySettings,
+    faults: &[Fault],
+    observe: crate::observe::Observer<'_>,
+) -> Result<FaultRunReport, SimError> {
     let tr = &crate::hierarchy::hierarchy_reference(plan, settings)?;
     let mut h = Hierarchy::with_faults(tr, settings, faults)?;
     let cs = &settings.controller;
@@ -192,6 +206,13 @@ pub fn run_with_faults(
                 e_max = e_max.max((r.x - p[0]).hypot(r.y - p[1]));
             }
         }
+        observe(&crate::observe::TickView {
+            k,
+            t,
+            t0,
+            report: &out,
+            hierarchy: &h,
+        });
         k += 1;
         // Stopped in front of an obstacle: the route planned again around what was sensed,
         // between ticks (once per set of obstacles), due from the next tick.

@@ -3,6 +3,7 @@
 #![deny(missing_docs)]
 
 pub mod cmd;
+pub mod record;
 pub mod report;
 
 /// The README's Rust examples, compiled and run as doc tests.

@@ -15,6 +15,9 @@ struct Cli {
     /// Output directory of the default run.
     #[arg(long, default_value = "out", global = false)]
     out: std::path::PathBuf,
+    /// MCAP recordings of the default run's hierarchy runs in OUT/mcap/ (Foxglove).
+    #[arg(long, value_enum, default_value_t = agv::record::McapSwitch::On)]
+    mcap: agv::record::McapSwitch,
     /// Log progress (-v info, -vv debug) to stderr.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
@@ -95,7 +98,7 @@ fn main() -> ExitCode {
         Some(Command::Sweep(a)) => cmd::sweep::run(a),
         Some(Command::Faults(a)) => cmd::faults::run(a),
         Some(Command::TuneBaselines(a)) => cmd::tune::run(a),
-        None => cmd::default_run(&cli.out),
+        None => cmd::default_run(&cli.out, cli.mcap),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -23,7 +23,7 @@ use agv_experiments::reso_vs_pid::{run_case_traced, Case, ExperimentSettings};
 use agv_experiments::table1::{plan_paper, run_scheme, ScenarioSettings, Scheme};
 use agv_runtime::nmpc::{unicycle_step, Nmpc, NmpcMode, NmpcSettings};
 use agv_runtime::solver::WarmStart;
-use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
+use agv_sim::hierarchy::{run_hierarchy_observed, HierarchySettings};
 use agv_sim::load::Load;
 use serde_json::json;
 use std::io::Write;
@@ -57,7 +57,7 @@ fn anchor_problem() -> ([f64; 3], Vec<f64>, Vec<f64>, Vec<f64>) {
 ///
 /// # Errors
 /// [`CliError::Internal`] when a stage fails or `out` cannot be written.
-pub fn run(out: &Path) -> Result<(), CliError> {
+pub fn run(out: &Path, mcap: crate::record::McapSwitch) -> Result<(), CliError> {
     let t_all = Instant::now();
     super::output::prepare_dir(out, "--out")?;
     // Engine, planning, 6 kinematic runs, 5 hierarchy runs, 2 dynamics cases, figures.
@@ -227,7 +227,26 @@ pub fn run(out: &Path) -> Result<(), CliError> {
         if motors {
             hs = hs.with_motors();
         }
-        let r = run_hierarchy_with(&scen, &hs).map_err(internal)?;
+        let key = if motors {
+            format!("{}_motors", load.scheme_key())
+        } else {
+            load.scheme_key()
+        };
+        let dest = match mcap {
+            crate::record::McapSwitch::On => Some(crate::record::path_in(out, &key)?),
+            crate::record::McapSwitch::Off => None,
+        };
+        let info = crate::record::RunInfo {
+            name: &key,
+            scenario: "paper (the default run)",
+            settings: &hs,
+            faults: &[],
+        };
+        let r = crate::record::observed(
+            dest.as_deref().map(|d| (d, &info, &scen)),
+            |obs| run_hierarchy_observed(&scen, &hs, obs),
+            |_| true,
+        )?;
         let e = r.position;
         let drive = if motors {
             "motor voltages"
@@ -241,11 +260,6 @@ pub fn run(out: &Path) -> Result<(), CliError> {
             e.mean,
             e.rmse
         )?;
-        let key = if motors {
-            format!("{}_motors", load.scheme_key())
-        } else {
-            load.scheme_key()
-        };
         hier_rows.push(vec![
             format!("`{key}`"),
             drive.to_string(),

@@ -14,7 +14,9 @@ use super::output::say;
 use super::CliError;
 use crate::report::plot::{self, legend, render, FONT_FAMILY, PALETTE};
 use agv_controllers::control::hierarchy::HIGH_TICK_S;
-use agv_sim::faults::{run_with_faults, Fault, FaultKind, FaultRunReport, FaultSpec, Outcome};
+use agv_sim::faults::{
+    run_with_faults_observed, Fault, FaultKind, FaultRunReport, FaultSpec, Outcome,
+};
 use agv_sim::hierarchy::HierarchySettings;
 use agv_sim::load::Load;
 use plotters::coord::Shift;
@@ -57,6 +59,21 @@ pub struct Args {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
+    /// MCAP recordings (Foxglove) in `OUT/mcap/KIND_LOAD_sSEED.mcap`: `stopped` for the runs
+    /// that ended in a protective stop or failed, `on` for every run, `off` for none.
+    #[arg(long, value_enum, default_value_t = FaultMcap::Stopped)]
+    pub mcap: FaultMcap,
+}
+
+/// `agv faults --mcap`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultMcap {
+    /// The runs that stopped or failed (default).
+    Stopped,
+    /// Every run.
+    On,
+    /// None.
+    Off,
 }
 
 /// On or off.
@@ -235,6 +252,10 @@ pub fn run(a: Args) -> Result<(), CliError> {
             cases.len()
         )));
     }
+    let mcap_dir = a.out.join("mcap");
+    if a.mcap != FaultMcap::Off {
+        super::output::prepare_dir(&mcap_dir, "--out")?;
+    }
     let bar = super::progress_bar(cases.len() as u64, "fault runs");
     let run_one = |(label, fault, load_name, load, seed): &(
         String,
@@ -249,8 +270,28 @@ pub fn run(a: Args) -> Result<(), CliError> {
             load: *load,
             ..base
         };
-        let report = run_with_faults(&plan, &hs, std::slice::from_ref(fault))
-            .map_err(|e| CliError::Internal(format!("{label}, {load_name}, seed {seed}: {e}")))?;
+        let name = format!("{label}_{load_name}_s{seed}");
+        let dest = match a.mcap {
+            FaultMcap::Off => None,
+            _ => Some(mcap_dir.join(format!("{name}.mcap"))),
+        };
+        let info = crate::record::RunInfo {
+            name: &name,
+            scenario: &scenario.name,
+            settings: &hs,
+            faults: std::slice::from_ref(fault),
+        };
+        let report = crate::record::observed(
+            dest.as_deref().map(|d| (d, &info, &plan)),
+            |obs| run_with_faults_observed(&plan, &hs, std::slice::from_ref(fault), obs),
+            |r| a.mcap == FaultMcap::On || r.outcome != Outcome::GoalReached,
+        )
+        .map_err(|e| match e {
+            CliError::Internal(m) => {
+                CliError::Internal(format!("{label}, {load_name}, seed {seed}: {m}"))
+            }
+            e => e,
+        })?;
         bar.inc(1);
         Ok(Row {
             label: label.clone(),

@@ -39,8 +39,8 @@ impl CliError {
 ///
 /// # Errors
 /// As [`default_run::run`].
-pub fn default_run(out: &std::path::Path) -> Result<(), CliError> {
-    default_run::run(out)
+pub fn default_run(out: &std::path::Path, mcap: crate::record::McapSwitch) -> Result<(), CliError> {
+    default_run::run(out, mcap)
 }
 
 /// Writes `dir/name` through `f` with a buffered writer, under a temporary name renamed when

@@ -30,14 +30,15 @@
 
 use super::output::say;
 use super::CliError;
+use crate::record::{self, McapSwitch, RunInfo};
 use crate::report::figures::{self, FigureData, HierarchyRun};
 use agv_controllers::control::tracking::{StepTiming, TrackingSettings};
 use agv_controllers::planning::route::{plan_route, PlannedRoute, RouteError};
 use agv_experiments::scenario_file::{MapSource, Scenario};
 use agv_experiments::table1::{run_scheme, ScenarioSettings, Scheme};
 use agv_runtime::vehicle::Actuation;
-use agv_sim::faults::{run_with_faults, Fault};
-use agv_sim::hierarchy::{run_hierarchy_with, HierarchySettings};
+use agv_sim::faults::{run_with_faults_observed, Fault};
+use agv_sim::hierarchy::{run_hierarchy_observed, HierarchySettings};
 use agv_sim::load::Load;
 use agv_sim::metrics::ErrorStats;
 use serde_json::{json, Value};
@@ -78,6 +79,9 @@ pub struct Args {
     /// Output directory for the CSV logs.
     #[arg(long)]
     pub out: PathBuf,
+    /// MCAP recordings (Foxglove) of the hierarchy runs in `OUT/mcap/`: `on` or `off`.
+    #[arg(long, value_enum, default_value_t = McapSwitch::On)]
+    pub mcap: McapSwitch,
 }
 
 fn stats(s: &ErrorStats) -> Value {
@@ -243,8 +247,19 @@ pub fn run(a: Args) -> Result<(), CliError> {
             load,
             ..scenario.hierarchy
         };
-        let r = run_hierarchy_with(&plan, &hs).map_err(|e| CliError::Internal(e.to_string()))?;
         let name = load.scheme_key();
+        let dest = recording(&a.out, a.mcap, &name)?;
+        let info = RunInfo {
+            name: &name,
+            scenario: &scenario.name,
+            settings: &hs,
+            faults: &[],
+        };
+        let r = record::observed(
+            dest.as_deref().map(|d| (d, &info, &plan)),
+            |obs| run_hierarchy_observed(&plan, &hs, obs),
+            |_| true,
+        )?;
         super::write_file(&a.out, &format!("{name}.csv"), |w| r.write_csv(w))?;
         tracing::info!(run = name.as_str(), e_max = r.position.max, "hierarchy run");
         let mut entry = stats(&r.position);
@@ -275,7 +290,14 @@ pub fn run(a: Args) -> Result<(), CliError> {
         Vec::new()
     } else {
         progress.set_message("fault runs");
-        fault_runs(&a.out, &plan, &scenario.hierarchy, &loads, &faults)?
+        fault_runs(
+            &a,
+            &scenario.name,
+            &plan,
+            &scenario.hierarchy,
+            &loads,
+            &faults,
+        )?
     };
     progress.set_message("figures");
     let map_name = match &scenario.map_source {
@@ -328,7 +350,8 @@ pub fn run(a: Args) -> Result<(), CliError> {
 /// The hierarchy for each of `loads` with `faults`, supervised: summary.json's rows, and
 /// every supervisor transition into `events.csv` in `out`.
 fn fault_runs(
-    out: &std::path::Path,
+    a: &Args,
+    scenario: &str,
     plan: &PlannedRoute,
     hierarchy: &HierarchySettings,
     loads: &[Load],
@@ -338,9 +361,20 @@ fn fault_runs(
     let mut events = Vec::new();
     for &load in loads {
         let hs = HierarchySettings { load, ..*hierarchy };
-        let r =
-            run_with_faults(plan, &hs, faults).map_err(|e| CliError::Internal(e.to_string()))?;
         let name = load.scheme_key();
+        let file = format!("{name}_faults");
+        let dest = recording(&a.out, a.mcap, &file)?;
+        let info = RunInfo {
+            name: &file,
+            scenario,
+            settings: &hs,
+            faults,
+        };
+        let r = record::observed(
+            dest.as_deref().map(|d| (d, &info, plan)),
+            |obs| run_with_faults_observed(plan, &hs, faults, obs),
+            |_| true,
+        )?;
         for e in &r.events {
             events.push((name.clone(), *e));
         }
@@ -348,7 +382,7 @@ fn fault_runs(
         row["load"] = json!(name);
         rows.push(row);
     }
-    super::write_file(out, "events.csv", |w| {
+    super::write_file(&a.out, "events.csv", |w| {
         writeln!(w, "load,t,from,to,reason")?;
         for (load, e) in &events {
             writeln!(w, "{load},{e}")?;
@@ -356,4 +390,16 @@ fn fault_runs(
         Ok(())
     })?;
     Ok(rows)
+}
+
+/// Where the run `name` is recorded: `OUT/mcap/NAME.mcap` with `--mcap on`.
+fn recording(
+    out: &std::path::Path,
+    mcap: McapSwitch,
+    name: &str,
+) -> Result<Option<PathBuf>, CliError> {
+    match mcap {
+        McapSwitch::On => record::path_in(out, name).map(Some),
+        McapSwitch::Off => Ok(None),
+    }
 }

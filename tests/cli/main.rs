@@ -14,6 +14,7 @@ mod engine;
 mod hostile_solvers;
 mod inputs;
 mod interrupt;
+mod mcap;
 mod planning;
 mod scenarios;
 mod simulate;

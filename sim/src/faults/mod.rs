@@ -36,7 +36,10 @@ mod run;
 mod spec;
 
 pub use inject::{FaultInjector, PlantChange};
-pub use run::{run_with_faults, run_with_faults_observed, FaultRunReport, Outcome, MAX_EXTRA_S, REPLAN_MARGIN_M};
+pub use run::{
+    run_with_faults, run_with_faults_observed, FaultRunReport, Outcome, MAX_EXTRA_S,
+    REPLAN_MARGIN_M,
+};
 pub use spec::{
     max_payload_kg, min_torque_fraction, Fault, FaultError, FaultKind, FaultSpec, OutOfSpec, Wheel,
     MAX_FAULT_TIME_S, MAX_PAYLOAD_RATIO, MIN_OBSTACLE_AHEAD_M, SENSING_RANGE_M,

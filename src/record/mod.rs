@@ -17,10 +17,13 @@ use agv_controllers::control::supervisor::{SupervisorState, Transition};
 use agv_controllers::control::tracker::Tracker as _;
 use agv_controllers::planning::route::PlannedRoute;
 use agv_controllers::planning::velocity::Trajectory;
+use agv_controllers::solvers::UnicycleDual20;
+use agv_runtime::solver::SolveInfo;
 use agv_runtime::vehicle::Actuation;
 use agv_sim::faults::Fault;
-use agv_sim::hierarchy::HierarchySettings;
+use agv_sim::hierarchy::{HierarchySettings, TickReport};
 use agv_sim::observe::TickView;
+
 use foxglove::messages::{log, FrameTransform, Grid, Log, PoseInFrame, PosesInFrame, SceneUpdate};
 use foxglove::{Channel, Context, McapWriterHandle, PartialMetadata, RawChannel, Schema};
 use scene::{stamp, BASE, MAP, ODOM};
@@ -44,17 +47,17 @@ pub const TOPICS: [(&str, &str, &str); 20] = [
         "foxglove.SceneUpdate",
         "once, then when one is sensed",
     ),
-    ("/tf", "foxglove.FrameTransform", "100 Hz"),
+    ("/tf", "foxglove.FrameTransform", "20 Hz"),
     ("/vehicle/state", "agv.VehicleState", "100 Hz"),
     ("/vehicle/measured_pose", "foxglove.PoseInFrame", "20 Hz"),
     ("/mpc/prediction", "foxglove.PosesInFrame", "20 Hz"),
     ("/mpc/reference_window", "foxglove.PosesInFrame", "20 Hz"),
     ("/mpc/solver", "agv.Solver", "20 Hz"),
     ("/control/command", "agv.Command", "20 Hz"),
-    ("/control/wheels", "agv.Wheels", "100 Hz"),
-    ("/reso/estimates", "agv.ResoEstimates", "100 Hz"),
+    ("/control/wheels", "agv.Wheels", "20 Hz"),
+    ("/reso/estimates", "agv.ResoEstimates", "20 Hz"),
     ("/reso/payload", "agv.PayloadEstimate", "20 Hz"),
-    ("/tracking/errors", "agv.TrackingErrors", "100 Hz"),
+    ("/tracking/errors", "agv.TrackingErrors", "20 Hz"),
     ("/supervisor/log", "foxglove.Log", "per transition or fault"),
 ];
 
@@ -144,6 +147,67 @@ pub struct RunInfo<'a> {
     pub faults: &'a [Fault],
 }
 
+/// What [`Recording::tick`] records of one tick, copied out of the run ([`TickData::of`]) so
+/// that the recording is written on a thread of its own.
+pub struct TickData {
+    k: usize,
+    t: f64,
+    report: TickReport,
+    /// The reference at the tick's start, `[x, y, theta]`.
+    reference: [f64; 3],
+    predicted: [f64; 3 * (HORIZON + 1)],
+    window: [f64; 3 * HORIZON],
+    info: Option<SolveInfo>,
+    fallbacks: usize,
+    estimate: Option<[f64; 2]>,
+    obstacles: Vec<[f64; 4]>,
+    transitions: Vec<Transition>,
+    latched: bool,
+}
+
+impl TickData {
+    /// The copy of `v`'s tick.
+    ///
+    /// # Allocation
+    /// Only when obstacles are sensed or the supervisor changed state.
+    pub fn of(v: &TickView<'_>) -> Self {
+        let c = v.hierarchy.controller();
+        let mpc = c.mpc();
+        let offset = c.time_offset_s();
+        let reference = mpc.trajectory().sample_at(v.t - offset).pose();
+        let mut predicted = [f64::NAN; 3 * (HORIZON + 1)];
+        let z = mpc.predicted_states();
+        let n = z.len().min(predicted.len());
+        predicted[..n].copy_from_slice(&z[..n]);
+        let mut window = [f64::NAN; 3 * HORIZON];
+        let w = mpc.window().0;
+        let n = w.len().min(window.len());
+        window[..n].copy_from_slice(&w[..n]);
+        Self {
+            k: v.k,
+            t: v.t,
+            report: *v.report,
+            reference,
+            predicted,
+            window,
+            info: mpc.last_info(),
+            fallbacks: mpc.stats().fallbacks,
+            estimate: c
+                .reso()
+                .estimator()
+                .map(|e| [e.mass_kg(), e.inertia_kgm2()]),
+            obstacles: c
+                .collision_monitor()
+                .obstacles()
+                .iter()
+                .map(|b| [b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m])
+                .collect(),
+            transitions: c.supervisor().transitions().to_vec(),
+            latched: c.supervisor().latched(),
+        }
+    }
+}
+
 struct Channels {
     tf: Channel<FrameTransform>,
     measured: Channel<PoseInFrame>,
@@ -171,6 +235,7 @@ pub struct Recording {
     next_fault: usize,
     sensed: usize,
     voltage: bool,
+    buf: String,
     // Last: dropped unfinished, the file is closed before it is removed.
     part: Partial,
 }
@@ -199,11 +264,32 @@ fn json_channel(ctx: &Arc<Context>, topic: &str, schema: &str) -> Arc<RawChannel
         .expect("the message encoding is set")
 }
 
-fn send(ch: &RawChannel, ns: u64, v: &serde_json::Value) {
-    // A Value of numbers and strings always serialises.
-    let bytes = serde_json::to_vec(v).unwrap_or_default();
-    ch.log_with_meta(&bytes, PartialMetadata::with_log_time(ns));
+/// `,"name":value` for each field; a value that is not finite is left out (JSON has no NaN).
+fn number_fields(buf: &mut String, fields: &[(&str, f64)]) {
+    use std::fmt::Write as _;
+    for (name, x) in fields {
+        if x.is_finite() {
+            // Six decimals, as the CSV logs.
+            let _ = write!(buf, ",\"{name}\":{x:.6}");
+        }
+    }
 }
+
+/// One JSON message of number fields `a` then `b` on `ch` at `ns`, formatted into `buf`.
+fn send(ch: &RawChannel, buf: &mut String, ns: u64, a: &[(&str, f64)], b: &[(&str, f64)]) {
+    buf.clear();
+    buf.push('{');
+    number_fields(buf, a);
+    number_fields(buf, b);
+    buf.push('}');
+    // `{,"a":1}` -> `{"a":1}`.
+    if buf.as_bytes().get(1) == Some(&b',') {
+        buf.remove(1);
+    }
+    ch.log_with_meta(buf.as_bytes(), PartialMetadata::with_log_time(ns));
+}
+
+const HORIZON: usize = UnicycleDual20::HORIZON;
 
 /// ns since the run's start of low-level step `j` of tick `k`.
 fn tick_ns(k: usize, j: usize) -> u64 {
@@ -231,7 +317,13 @@ impl Recording {
             error: error.clone(),
         };
         let ctx = Context::new();
-        let writer = ctx.mcap_writer().create(latch).map_err(|e| fox(dest, e))?;
+        // LZ4 on the recording's own thread ([`observed`]): zstd cost the run a third more.
+        let options =
+            foxglove::McapWriteOptions::new().compression(Some(foxglove::McapCompression::Lz4));
+        let writer = ctx
+            .mcap_writer_with_options(options)
+            .create(latch)
+            .map_err(|e| fox(dest, e))?;
         let mut meta = BTreeMap::new();
         meta.insert("run".to_string(), info.name.to_string());
         meta.insert("scenario".to_string(), info.scenario.to_string());
@@ -307,50 +399,66 @@ impl Recording {
             faults,
             next_fault: 0,
             sensed: 0,
+            buf: String::with_capacity(256),
             voltage: info.settings.controller.actuation == Actuation::DcMotor,
         })
     }
 
     /// Records one tick.
-    pub fn tick(&mut self, v: &TickView<'_>) {
-        let (k, out, h) = (v.k, v.report, v.hierarchy);
-        let c = h.controller();
+    pub fn tick(&mut self, d: &TickData) {
+        let k = d.k;
+        let out = &d.report;
         let ns = tick_ns(k, 0);
         let ch = &self.ch;
-        let offset = c.time_offset_s();
+        let buf = &mut self.buf;
+        // The true pose at 100 Hz, as the CSV log; the rest at the tick's start, 20 Hz.
         for j in 0..LOW_TICKS {
             let nj = tick_ns(k, j);
             let p = out.poses[j];
-            ch.tf.log_with_time(&transform(nj, BASE, p), nj);
             let [vm, w] = out.velocities[j];
+            let fields = [("x_m", p[0]), ("y_m", p[1]), ("theta_rad", p[2])];
             send(
-                &ch.state,
+                ch.state.as_ref(),
+                buf,
                 nj,
-                &json!({"x_m": p[0], "y_m": p[1], "theta_rad": p[2], "v_mps": vm, "omega_radps": w}),
-            );
-            let [ur, ul] = out.torques[j];
-            let [tr, tl] = out.wheel_torques[j];
-            send(
-                &ch.wheels,
-                nj,
-                &json!({"input_right": ur, "input_left": ul, "unit": if self.voltage { "V" } else { "N m" },
-                        "torque_right_nm": tr, "torque_left_nm": tl}),
-            );
-            let [dv, dw] = out.estimates[j];
-            send(&ch.reso, nj, &json!({"d_v_hat": dv, "d_omega_hat": dw}));
-            let tj = v.t + j as f64 * (HIGH_TICK_S / LOW_TICKS as f64);
-            let r = c.mpc().trajectory().sample_at(tj - offset).pose();
-            let (dx, dy) = (p[0] - r[0], p[1] - r[1]);
-            let (s, co) = r[2].sin_cos();
-            let dth = (p[2] - r[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                - std::f64::consts::PI;
-            send(
-                &ch.errors,
-                nj,
-                &json!({"position_m": dx.hypot(dy), "along_m": co * dx + s * dy,
-                        "lateral_m": -s * dx + co * dy, "heading_rad": dth}),
+                &fields,
+                &[("v_mps", vm), ("omega_radps", w)],
             );
         }
+        let p = out.poses[0];
+        ch.tf.log_with_time(&transform(ns, BASE, p), ns);
+        let [ur, ul] = out.torques[0];
+        let [tr, tl] = out.wheel_torques[0];
+        let unit = if self.voltage { "V" } else { "N m" };
+        buf.clear();
+        buf.push_str("{\"unit\":\"");
+        buf.push_str(unit);
+        buf.push('"');
+        number_fields(buf, &[("input_right", ur), ("input_left", ul)]);
+        number_fields(buf, &[("torque_right_nm", tr), ("torque_left_nm", tl)]);
+        buf.push('}');
+        ch.wheels
+            .log_with_meta(buf.as_bytes(), PartialMetadata::with_log_time(ns));
+        let [dv, dw] = out.estimates[0];
+        send(
+            ch.reso.as_ref(),
+            buf,
+            ns,
+            &[("d_v_hat", dv), ("d_omega_hat", dw)],
+            &[],
+        );
+        let r = d.reference;
+        let (dx, dy) = (p[0] - r[0], p[1] - r[1]);
+        let (s, co) = r[2].sin_cos();
+        let dth = (p[2] - r[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        send(
+            ch.errors.as_ref(),
+            buf,
+            ns,
+            &[("position_m", dx.hypot(dy)), ("along_m", co * dx + s * dy)],
+            &[("lateral_m", -s * dx + co * dy), ("heading_rad", dth)],
+        );
         ch.measured.log_with_time(
             &PoseInFrame {
                 timestamp: stamp(ns),
@@ -359,7 +467,6 @@ impl Recording {
             },
             ns,
         );
-        let mpc = c.mpc();
         let poses = |xs: &[f64]| PosesInFrame {
             timestamp: stamp(ns),
             frame_id: MAP.to_string(),
@@ -368,44 +475,47 @@ impl Recording {
                 .map(|z| scene::pose([z[0], z[1], z[2]]))
                 .collect(),
         };
-        ch.prediction
-            .log_with_time(&poses(mpc.predicted_states()), ns);
-        ch.window.log_with_time(&poses(mpc.window().0), ns);
-        let info = mpc.last_info();
-        send(
-            &ch.solver,
-            ns,
-            &json!({"status": info.map_or("none", |i| i.status.as_str()),
-                    "sqp_iterations": info.map(|i| i.iterations),
-                    "qp_iterations": info.map(|i| i.qp_iterations),
-                    "solve_time_us": info.map(|i| i.solve_time_s * 1e6),
-                    "fallbacks": mpc.stats().fallbacks}),
+        ch.prediction.log_with_time(&poses(&d.predicted), ns);
+        ch.window.log_with_time(&poses(&d.window), ns);
+        let info = d.info;
+        buf.clear();
+        buf.push_str("{\"status\":\"");
+        buf.push_str(info.map_or("none", |i| i.status.as_str()));
+        buf.push('"');
+        let nan = f64::NAN;
+        number_fields(
+            buf,
+            &[
+                ("sqp_iterations", info.map_or(nan, |i| i.iterations as f64)),
+                (
+                    "qp_iterations",
+                    info.map_or(nan, |i| i.qp_iterations as f64),
+                ),
+                ("solve_time_us", info.map_or(nan, |i| i.solve_time_s * 1e6)),
+                ("fallbacks", d.fallbacks as f64),
+            ],
         );
-        send(
-            &ch.command,
-            ns,
-            &json!({"v_mps": out.command.v_mps, "omega_radps": out.command.omega_radps}),
-        );
-        let est = c
-            .reso()
-            .estimator()
-            .map(|e| [e.mass_kg(), e.inertia_kgm2()]);
-        send(
-            &ch.payload,
-            ns,
-            &json!({"mass_estimate_kg": est.map(|e| e[0]), "inertia_estimate_kgm2": est.map(|e| e[1])}),
-        );
-        let boxes = c.collision_monitor().obstacles();
-        if boxes.len() != self.sensed {
-            self.sensed = boxes.len();
-            let b: Vec<[f64; 4]> = boxes
-                .iter()
-                .map(|b| [b.x_min_m, b.y_min_m, b.x_max_m, b.y_max_m])
-                .collect();
-            ch.obstacles.log_with_time(&scene::obstacles(ns, &b), ns);
+        buf.push('}');
+        ch.solver
+            .log_with_meta(buf.as_bytes(), PartialMetadata::with_log_time(ns));
+        let c = [
+            ("v_mps", out.command.v_mps),
+            ("omega_radps", out.command.omega_radps),
+        ];
+        send(ch.command.as_ref(), buf, ns, &c, &[]);
+        let est = d.estimate.unwrap_or([nan; 2]);
+        let e = [
+            ("mass_estimate_kg", est[0]),
+            ("inertia_estimate_kgm2", est[1]),
+        ];
+        send(ch.payload.as_ref(), buf, ns, &e, &[]);
+        if d.obstacles.len() != self.sensed {
+            self.sensed = d.obstacles.len();
+            ch.obstacles
+                .log_with_time(&scene::obstacles(ns, &d.obstacles), ns);
         }
         while let Some((at, text)) = self.faults.get(self.next_fault) {
-            if *at > v.t + 1e-9 {
+            if *at > d.t + 1e-9 {
                 break;
             }
             let msg = format!("fault injected: {text}");
@@ -413,11 +523,9 @@ impl Recording {
                 .log_with_time(&log_line(ns, log::Level::Warning, msg), ns);
             self.next_fault += 1;
         }
-        let sup = c.supervisor();
-        for tr in sup.transitions() {
-            let level = if sup.latched()
-                && matches!(tr.to, SupervisorState::Stopping | SupervisorState::Stopped)
-            {
+        for tr in &d.transitions {
+            let stop = matches!(tr.to, SupervisorState::Stopping | SupervisorState::Stopped);
+            let level = if d.latched && stop {
                 log::Level::Error
             } else {
                 log::Level::Info
@@ -521,7 +629,35 @@ pub fn observed<R, E: std::fmt::Display>(
     let reference = agv_sim::hierarchy::hierarchy_reference(plan, info.settings)
         .map_err(|e| CliError::Internal(e.to_string()))?;
     let mut rec = Recording::start(dest, info, plan, &reference)?;
-    let r = run(&mut |v| rec.tick(v)).map_err(internal)?;
+    // The recording is encoded, compressed and written on a thread of its own, a few ticks
+    // behind the run.
+    let (r, rec) = std::thread::scope(|s| {
+        // Ticks go over in batches: one wake-up of the worker per second of the run.
+        const BATCH: usize = 20;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<TickData>>(16);
+        let worker = s.spawn(move || {
+            for batch in rx {
+                for d in &batch {
+                    rec.tick(d);
+                }
+            }
+            rec
+        });
+        let mut batch = Vec::with_capacity(BATCH);
+        let r = run(&mut |v| {
+            batch.push(TickData::of(v));
+            if batch.len() == BATCH {
+                // The worker ends only when the sender is dropped: the send cannot fail.
+                let _ = tx.send(std::mem::replace(&mut batch, Vec::with_capacity(BATCH)));
+            }
+        });
+        let _ = tx.send(batch);
+        drop(tx);
+        (r, worker.join())
+    });
+    let rec =
+        rec.map_err(|_| CliError::Internal(format!("recording {} failed", dest.display())))?;
+    let r = r.map_err(internal)?;
     if keep(&r) {
         rec.finish()?;
     }

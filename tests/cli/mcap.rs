@@ -5,14 +5,14 @@ use super::{agv, temp_dir};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Per topic, the log times of a recording; and its `agv` metadata.
-fn read(
-    path: &Path,
-) -> (
-    BTreeMap<String, Vec<u64>>,
-    BTreeMap<String, String>,
-    Vec<String>,
-) {
+/// A recording read back: per topic the log times, the `agv` metadata, the log lines.
+struct Read {
+    times: BTreeMap<String, Vec<u64>>,
+    meta: BTreeMap<String, String>,
+    logs: Vec<String>,
+}
+
+fn read(path: &Path) -> Read {
     let bytes = std::fs::read(path).unwrap();
     let mut times: BTreeMap<String, Vec<u64>> = BTreeMap::new();
     let mut logs = Vec::new();
@@ -34,7 +34,7 @@ fn read(
             meta = m.metadata;
         }
     }
-    (times, meta, logs)
+    Read { times, meta, logs }
 }
 
 #[test]
@@ -65,7 +65,7 @@ fn with_two_jobs_each_recording_holds_only_its_own_run() {
     for f in &files {
         let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
         assert!(!stem.starts_with('.'), "{f:?}");
-        let (times, meta, logs) = read(f);
+        let Read { times, meta, logs } = read(f);
         assert_eq!(meta.get("run"), Some(&stem), "{f:?}");
         let kind = if stem.starts_with("dropout") { 0 } else { 1 };
         let fault = meta.get("faults").unwrap();
@@ -74,7 +74,10 @@ fn with_two_jobs_each_recording_holds_only_its_own_run() {
             "{f:?}: {fault}"
         );
         // One run: at 20 Hz every log time once, 50 ms apart; at 100 Hz 10 ms apart.
-        for (topic, step) in [("/control/command", 50_000_000), ("/tf", 10_000_000)] {
+        for (topic, step) in [
+            ("/control/command", 50_000_000),
+            ("/vehicle/state", 10_000_000),
+        ] {
             let t = &times[topic];
             assert!(t.len() > 100, "{f:?} {topic}");
             for (k, w) in t.windows(2).enumerate() {

@@ -210,6 +210,15 @@ fn names_key(e: &impl std::fmt::Display, key: &str) {
     );
 }
 
+/// One of `keys`, picked by `data` (one variant an input keeps a run's executions fast; the
+/// fuzzer's inputs cover the keys).
+fn pick<'a>(keys: &[&'a str], data: &[u8]) -> &'a str {
+    let h = data.iter().fold(data.len(), |h, &b| {
+        h.wrapping_mul(31).wrapping_add(usize::from(b))
+    });
+    keys[h % keys.len()]
+}
+
 /// The keys of a QP problem file.
 const QP_KEYS: [&str; 8] = ["P", "q", "c0", "lb", "ub", "G", "h", "u_ref"];
 
@@ -259,7 +268,8 @@ fn check_qp_answer(
 /// A QP problem file (`agv qp`'s format): solved by the default dual solver with an iteration
 /// cap, or a named error.
 ///
-/// A key of a valid file holding non-ASCII text instead is an error naming the key.
+/// A key of a valid file (one, picked by the input) holding non-ASCII text instead is an
+/// error naming the key.
 pub fn qp_json(data: &[u8]) {
     let Some(json) = text(data) else { return };
     let valid = match solve_text(json, QpSolverKind::Dual, 1e-9, MAX_ITER, 1) {
@@ -272,10 +282,8 @@ pub fn qp_json(data: &[u8]) {
             false
         }
     };
-    for key in QP_KEYS {
-        let Some(bad) = with_text_at(json, key, data) else {
-            continue;
-        };
+    let key = pick(&QP_KEYS, data);
+    if let Some(bad) = with_text_at(json, key, data) {
         match solve_text(&bad, QpSolverKind::Dual, 1e-9, MAX_ITER, 1) {
             Ok(_) => panic!("text at `{key}` was taken for numbers"),
             Err(e) if valid => names_key(&e, key),
@@ -287,17 +295,15 @@ pub fn qp_json(data: &[u8]) {
 /// An NMPC problem file (`agv nmpc`'s format): solved by SQP and by one real-time iteration on
 /// the dual solver, inside the file's limits, or a named error.
 ///
-/// A key of a valid file holding non-ASCII text instead is an error naming the key; so is a
-/// key the format does not have (a misspelling).
+/// A key of a valid file (one, picked by the input) holding non-ASCII text instead is an
+/// error naming the key; so is a key the format does not have (a misspelling).
 pub fn nmpc_json(data: &[u8]) {
     use agv::cmd::nmpc::{parse_problem_text, ANCHOR_RESULT_KEYS, PROBLEM_KEYS};
     let Some(json) = text(data) else { return };
     let parsed = parse_problem_text(json);
     let valid = parsed.is_ok();
-    for key in PROBLEM_KEYS {
-        let Some(bad) = with_text_at(json, key, data) else {
-            continue;
-        };
+    let key = pick(&PROBLEM_KEYS, data);
+    if let Some(bad) = with_text_at(json, key, data) {
         match parse_problem_text(&bad) {
             // `u_prev` may be null: text is not.
             Ok(_) => panic!("text at `{key}` was taken for numbers"),

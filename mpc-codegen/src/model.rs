@@ -277,14 +277,15 @@ fn storage_excess(
     mx: usize,
     solver: Solver,
 ) -> Option<String> {
-    use agv_runtime::solver::dual::MAX_CONSTRAINTS;
+    use agv_runtime::solver::dual::{DualLayout, MAX_CONSTRAINTS};
     use agv_runtime::solver::layout;
     use agv_runtime::solver::Dims;
     let sizes = format!(
         "states = {nx}, inputs = {nu}, horizon = {h}, input_rows = {mi}, state_rows = {mx}"
     );
     let d = Dims::new(nx, nu, h, mi, mx);
-    let constraints = nu * h + h * mi + h * mx;
+    // The condensed state rows are the dual's dense rows.
+    let constraints = DualLayout::new(nu, h, mi, h * mx).constraints();
     if solver == Solver::Dual && constraints > MAX_CONSTRAINTS {
         return Some(format!(
             "{sizes} make {constraints} constraints (bounds once per input, then every row); the dual active set numbers at most {MAX_CONSTRAINTS}"

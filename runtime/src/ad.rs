@@ -344,8 +344,7 @@ impl<T: Real + Scalar<Base = T>, const N: usize> Scalar for Dual<T, N> {
 /// dF_r/dx_c`) and `B = dF/du` of a step written generically, from one forward-mode
 /// evaluation with `N = NX + NU` directions.
 ///
-/// # Panics
-/// When `N != NX + NU`.
+/// `N != NX + NU` does not compile.
 ///
 /// # Allocation
 /// None.
@@ -358,7 +357,7 @@ pub fn jacobian<T, const NX: usize, const NU: usize, const N: usize>(
 where
     T: Real + Scalar<Base = T>,
 {
-    assert_eq!(N, NX + NU, "the dual number needs NX + NU directions");
+    const { assert!(N == NX + NU, "the dual number needs NX + NU directions") };
     let xd: [Dual<T, N>; NX] = core::array::from_fn(|k| Dual::variable(x[k], k));
     let ud: [Dual<T, N>; NU] = core::array::from_fn(|k| Dual::variable(u[k], NX + k));
     let y = f(&xd, &ud);

@@ -38,11 +38,26 @@ pub fn check_route(what: &str, duration_s: f64) -> Result<(), CliError> {
 /// # Errors
 /// [`CliError::Input`] beyond a cap.
 pub fn check_runs(what: &str, runs: usize, duration_s: f64) -> Result<(), CliError> {
+    let batch = format!("{runs} runs");
+    let hint = "fewer runs or a shorter route";
+    check_batch(what, &batch, runs, duration_s, MAX_SIMULATED_S, hint)
+}
+
+/// `Err` naming the cap when `runs` runs of `duration_s` each (`batch` says what they are)
+/// exceed `cap` seconds of driving, or one run exceeds [`MAX_ROUTE_DURATION_S`].
+fn check_batch(
+    what: &str,
+    batch: &str,
+    runs: usize,
+    duration_s: f64,
+    cap: f64,
+    hint: &str,
+) -> Result<(), CliError> {
     check_route(what, duration_s)?;
     let total = runs as f64 * duration_s;
-    if !(total <= MAX_SIMULATED_S) {
+    if !(total <= cap) {
         return Err(CliError::Input(format!(
-            "{what}: {runs} runs x {duration_s:.0} s = {total:.0} s of driving; at most {MAX_SIMULATED_S:.0} s are simulated (fewer runs or a shorter route)"
+            "{what}: {batch} x {duration_s:.0} s = {total:.0} s of driving; at most {cap:.0} s are simulated ({hint})"
         )));
     }
     Ok(())
@@ -60,14 +75,9 @@ pub const MAX_TUNING_S: f64 = 350_000.0;
 /// # Errors
 /// [`CliError::Input`] beyond a cap.
 pub fn check_tuning(what: &str, evaluations: usize, duration_s: f64) -> Result<(), CliError> {
-    check_route(what, duration_s)?;
-    let total = evaluations as f64 * duration_s;
-    if !(total <= MAX_TUNING_S) {
-        return Err(CliError::Input(format!(
-            "{what}: up to {evaluations} tuning runs x {duration_s:.0} s = {total:.0} s of driving; at most {MAX_TUNING_S:.0} s are simulated (a shorter tuning route)"
-        )));
-    }
-    Ok(())
+    let batch = format!("up to {evaluations} tuning runs");
+    let hint = "a shorter tuning route";
+    check_batch(what, &batch, evaluations, duration_s, MAX_TUNING_S, hint)
 }
 
 #[cfg(test)]

@@ -6,8 +6,8 @@ use super::output::say;
 use super::CliError;
 use agv_runtime::solver::dual::{DualLayout, DualQp, DualSettings, Row, Status};
 use agv_runtime::solver::{
-    zero_row_tol, ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, FistaQp, FistaSettings,
-    InputSet, SolveInfo, SolveStatus, WarmStart, Weights,
+    check_symmetric, zero_row_tol, ActiveSetQp, ActiveSetSettings, AdmmQp, AdmmSettings, FistaQp,
+    FistaSettings, InputSet, SolveInfo, SolveStatus, WarmStart, Weights,
 };
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -147,7 +147,6 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
     let ub = vec_key_inf(o, "ub", n)?;
     let gm = mat_key(o, "G", None, Some(n))?;
     let hv = vec_key(o, "h", Some(gm.len()))?;
-    check_symmetric(&pm)?;
     let mut per_stage: Vec<Vec<usize>> = vec![Vec::new(); stages];
     let mut dense = Vec::new();
     let mut broken_zero_rows = Vec::new();
@@ -186,6 +185,8 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
             p[j * n + i] = pm[i][j];
         }
     }
+    // The dual reads only the lower triangle: an asymmetric P would be solved as another QP.
+    check_symmetric(&p, n).map_err(setup_error)?;
     let start: Vec<f64> = match o.get("u_ref") {
         Some(v) => {
             let ur = super::json::vec_of("u_ref", v, Some(NU))?;
@@ -211,25 +212,6 @@ fn parse_problem(o: &Object) -> Result<Problem, CliError> {
         broken_zero_rows,
         start,
     })
-}
-
-/// `Err` naming the first pair unless `P` is symmetric to `1e-9` of its largest entry (the
-/// condensed core's test): the dual reads only the lower triangle, so an asymmetric `P`
-/// would be solved as a different QP.
-fn check_symmetric(pm: &[Vec<f64>]) -> Result<(), CliError> {
-    let n = pm.len();
-    let big = pm.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    for i in 0..n {
-        for j in 0..i {
-            let (ij, ji) = (pm[i][j], pm[j][i]);
-            if (ij - ji).abs() > 1e-9 * big.max(f64::MIN_POSITIVE) {
-                return Err(CliError::Input(format!(
-                    "key `P`: not symmetric: P[{i}][{j}] = {ij} but P[{j}][{i}] = {ji}"
-                )));
-            }
-        }
-    }
-    Ok(())
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

@@ -174,11 +174,15 @@ pub fn run(a: Args) -> Result<(), CliError> {
     super::output::prepare_dir(&a.out, "--out")?;
     let plan =
         plan_route(&scenario.map, &scenario.poses, &settings.route).map_err(planning_error)?;
+    // Table I's six kinematic runs, a hierarchy run per load, and one more per load with
+    // the faults when there are any.
+    let per_load = if faults.is_empty() { 1 } else { 2 };
     super::budget::check_runs(
         &format!("--scenario {}", a.scenario),
-        7 + loads.len(),
+        6 + per_load * loads.len(),
         plan.mpc_reference.duration(),
     )?;
+    // Steps: the six runs, each hierarchy run, the figures.
     let progress = super::progress_bar(7 + loads.len() as u64, "kinematic runs");
     let mut kept_runs = Vec::new();
     let mut groups = Vec::new();

@@ -509,8 +509,10 @@ fn check_bounds<T: Real>(bounds: &[T]) -> Result<(), SetupError> {
     Ok(())
 }
 
-/// `Err` unless `p` (column-major `n x n`) is symmetric to `1e-9` of its largest entry.
-pub(crate) fn check_symmetric<T: Real>(p: &[T], n: usize) -> Result<(), SetupError> {
+/// `Err` naming the first pair unless `p` (column-major `n x n`) is symmetric to `1e-9` of its
+/// largest entry: the test every solver's loaded Hessian passes (the dual reads only the lower
+/// triangle, so a caller of [`crate::solver::dual::DualQp`] checks with this first).
+pub fn check_symmetric<T: Real>(p: &[T], n: usize) -> Result<(), SetupError> {
     let scale = inf_norm(p).max(T::MIN_POSITIVE);
     let tol = T::from_f64(1e-9) * scale;
     for j in 0..n {

@@ -42,7 +42,7 @@ pub enum SetupError {
         defect: WeightDefect,
     },
     /// The (condensed or loaded) Hessian is not positive definite, or not symmetric.
-    #[error("the Hessian is not positive definite: {defect}")]
+    #[error("the Hessian is not symmetric positive definite: {defect}")]
     NotPositiveDefinite {
         /// What failed.
         defect: HessianDefect,

@@ -42,7 +42,7 @@ mod traits;
 
 #[cfg(feature = "std")]
 pub use self::core::DenseQp;
-pub use self::core::{start_point, storage_len, Algorithm, Ctx, Inputs, QpSolver};
+pub use self::core::{check_symmetric, start_point, storage_len, Algorithm, Ctx, Inputs, QpSolver};
 pub use active_set::{ActiveSet, ActiveSetQp};
 #[cfg(feature = "std")]
 pub use admm::{Admm, AdmmQp};

@@ -116,12 +116,11 @@ impl<T: Real> Ctx<'_, T> {
                 return true;
             }
         }
-        // The dense rows' violations are in the buffer unless they were skipped this pass.
-        if !(self.set.dense_last && vu.iter().chain(vl).chain(vi).any(|&v| v > self.st.ptol)) {
-            for k in 0..lay.dense_rows {
-                if data.b[k].is_finite() && over(vd[k], data.b[k] * w.ad_inv[k]) {
-                    return true;
-                }
+        // Called only when that pass's worst violation was within `ptol`, so it did not skip
+        // the dense rows (`dense_last`): their violations are in the buffer too.
+        for k in 0..lay.dense_rows {
+            if data.b[k].is_finite() && over(vd[k], data.b[k] * w.ad_inv[k]) {
+                return true;
             }
         }
         false
